@@ -1,0 +1,44 @@
+# d3p: `make demo` runs the pipeline on built-in sample data; `make test` runs the tests.
+# Both install what they need first (Debian packages through apt-get, idempotently).
+
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+# Every Debian package d3p builds, tests or runs with (bookworm).
+DEBIAN_PACKAGES := \
+  cmake g++ make pkg-config git \
+  libhdf5-dev hdf5-tools libzstd-dev liblz4-dev libbz2-dev libsqlite3-dev \
+  libopencv-dev libeigen3-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev \
+  libgtest-dev libgmock-dev \
+  libtorch-dev libgloo-dev libonnx-dev libprotobuf-dev protobuf-compiler \
+  cyclonedds-dev cyclonedds-tools libmujoco-dev libosmesa6-dev \
+  python3 python3-numpy python3-h5py python3-yaml python3-scipy python3-opencv \
+  python3-rosbag python3-torch python3-torchvision python3-onnx \
+  clang libfuzzer-14-dev libclang-rt-14-dev
+
+.PHONY: deps build test demo clean
+
+deps:
+	@missing=$$(for p in $(DEBIAN_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
+	  done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make deps: installing" $$missing; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
+	else echo "make deps: all Debian packages present"; fi
+
+build:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: deps build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+demo: deps build
+	bash tools/demo.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,12 @@
+d3p_module(dataset
+  SOURCES h5.cc zstd_filter.cc writer.cc reader.cc info.cc stats.cc splits.cc validate.cc
+          merge.cc synthetic.cc
+  PRIVATE_DEPS HDF5::HDF5 PkgConfig::ZSTD Threads::Threads)
+target_link_libraries(d3p_dataset PUBLIC Threads::Threads)
+
+# The standalone HDF5 filter plugin for h5py / h5dump / HDFView (HDF5_PLUGIN_PATH).
+add_library(d3p_h5zstd MODULE zstd_plugin.cc zstd_filter.cc)
+target_include_directories(d3p_h5zstd PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(d3p_h5zstd PRIVATE HDF5::HDF5 PkgConfig::ZSTD)
+set_target_properties(d3p_h5zstd PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${D3P_PLUGIN_DIR}
+                      PREFIX "lib" OUTPUT_NAME "d3p_h5zstd")

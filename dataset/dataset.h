@@ -1,0 +1,282 @@
+// d3p::dataset: the on-disk training dataset (format v1, see schemas/dataset_v1.md).
+//
+// One HDF5 file holds every frame of every episode once, concatenated over episodes; windows
+// (I_t, I_t+h, q_t, a[t..t+l)) are an index into those frames. This module owns the format:
+// writing episodes (Writer), reading windows from many threads (Reader), the window index, the
+// per-dimension statistics, seeded splits, validation and merging.
+//
+// Input: Episode (plain arrays). Output: Window (plain arrays). Units: timestamps in ns on the
+// recording's clock; images uint8 RGB, row-major [H, W, 3].
+// Depends on: the standard library only (HDF5 and zstd stay in the .cc files). Must not depend
+// on torch or OpenCV.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace d3p::dataset {
+
+// The layout version this build writes and the newest it reads.
+inline constexpr int kFormatVersion = 1;
+// HDF5 filter id registered for zstd (the same id and cd_values[0] = level as hdf5plugin).
+inline constexpr int kZstdFilterId = 32015;
+
+// Reports progress of long work: done out of total units (frames, windows, episodes).
+using ProgressFn = std::function<void(int64_t done, int64_t total)>;
+
+// How the rows of an action chunk that run past the episode end are filled.
+enum class PadMode {
+  kZeroMask,    // raw zeros + pad mask (the D3P authors' rule)
+  kRepeatLast,  // repeat the last row of the episode (Diffusion Policy's rule); mask still set
+};
+std::string PadModeName(PadMode mode);        // "zero_mask" | "repeat_last"
+PadMode ParsePadMode(const std::string& name);  // throws std::invalid_argument
+
+// All frames of one camera in one episode.
+struct CameraFrames {
+  std::string name;             // e.g. "front"; [A-Za-z0-9_.-]+
+  int height = 0;               // pixels
+  int width = 0;                // pixels
+  std::vector<uint8_t> pixels;  // [T, H, W, 3] RGB
+};
+
+// One demonstration, as ingest produces it and the writer consumes it.
+struct Episode {
+  int64_t num_frames = 0;               // T
+  std::vector<CameraFrames> cameras;    // same cameras (names, sizes) in every episode of a file
+  int qpos_dim = 0;                     // Dq
+  std::vector<float> qpos;              // [T, Dq] joint positions (rad or m) + gripper
+  int action_dim = 0;                   // Da
+  std::vector<float> action;            // [T, Da] absolute joint targets + gripper
+  std::vector<int64_t> timestamp_ns;    // [T] strictly increasing, recording clock
+  std::string source;                   // where it came from, e.g. "bag.mcap#0"
+  int8_t success = -1;                  // 1 success, 0 failure, -1 unknown
+};
+
+// What goes into a new file besides the episodes.
+struct WriterOptions {
+  double fps = 10.0;                    // control rate of the frames, Hz
+  int horizon = 4;                      // h: offset of the second frame of a window
+  int chunk = 16;                       // l: rows of each action chunk
+  PadMode pad_mode = PadMode::kZeroMask;
+  int zstd_level = 3;                   // 1..22
+  int threads = 0;                      // compression threads; 0 = hardware concurrency
+  std::string action_kind = "joint_position";  // what action rows mean
+  std::vector<std::string> joint_names;         // names of the Dq qpos dims (may be empty)
+  std::string provenance_json = "{}";  // inputs with sha256, options, tool versions
+};
+
+// Writes a dataset file atomically: everything goes to PATH.partial, which is fsynced and
+// renamed over PATH by Finish(). Destroying an unfinished Writer removes PATH.partial, so a
+// failed or killed run leaves the previous PATH (or none), never a corrupt one.
+class Writer {
+ public:
+  // Starts a new file at `path` (replacing it on Finish). Throws std::runtime_error naming the
+  // path when it cannot be created, std::invalid_argument for bad options.
+  static Writer Create(const std::string& path, const WriterOptions& options);
+  // Reopens `path` to append episodes; its options (fps, h, l, pad mode, level) are kept.
+  // Existing splits are dropped (they no longer cover every episode). Throws if not a d3p file.
+  static Writer Append(const std::string& path);
+
+  Writer(Writer&&) noexcept;
+  Writer& operator=(Writer&&) noexcept;
+  ~Writer();
+
+  // Adds one episode. Throws std::invalid_argument naming the episode and field when shapes
+  // disagree with the file (cameras, dims), timestamps do not increase, or values are not finite.
+  void Add(const Episode& episode);
+  // Number of episodes in the file so far (existing + added).
+  int64_t num_episodes() const;
+  // Computes the window index and stats, writes meta, fsyncs, renames. Throws on I/O errors.
+  void Finish();
+
+ private:
+  struct Impl;
+  explicit Writer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Per-dimension statistics of a stream over all frames of all episodes.
+struct Stats {
+  std::vector<float> p02, p98;   // numpy.percentile(x, 2 / 98) with linear interpolation
+  std::vector<float> min, max;
+  std::vector<float> mean, std;  // std with ddof = 0
+};
+// x: [N, D] row-major. Throws std::invalid_argument on N == 0.
+Stats ComputeStats(const std::vector<float>& x, int64_t n, int dim);
+
+// One episode's row in the episode table.
+struct EpisodeInfo {
+  int64_t start = 0;   // global index of its first frame
+  int64_t length = 0;  // frames
+  std::string source;
+  int8_t success = -1;
+};
+
+struct CameraInfo {
+  std::string name;
+  int height = 0;
+  int width = 0;
+};
+
+// The file's description, everything `d3p info` shows.
+struct DatasetInfo {
+  std::string path;
+  int format_version = 0;
+  std::string created_by;       // "d3p X.Y.Z"
+  std::string action_kind;
+  double fps = 0;
+  int horizon = 0;
+  int chunk = 0;
+  PadMode pad_mode = PadMode::kZeroMask;
+  int zstd_level = 0;
+  int64_t num_frames = 0;
+  int64_t num_windows = 0;
+  std::vector<EpisodeInfo> episodes;
+  std::vector<CameraInfo> cameras;
+  int qpos_dim = 0;
+  int action_dim = 0;
+  std::vector<std::string> joint_names;
+  Stats qpos_stats, action_stats;
+  std::vector<std::pair<std::string, std::vector<int64_t>>> splits;  // name -> episode ids
+  std::string provenance_json;
+  int64_t file_bytes = 0;       // size on disk
+  int64_t raw_bytes = 0;        // uncompressed size of all streams
+};
+// Reads the description. Throws std::runtime_error "PATH: ..." naming the bad object for a
+// missing, truncated or foreign file, or a newer format version.
+DatasetInfo ReadInfo(const std::string& path);
+
+// Half of a window: everything at one time step.
+struct Sample {
+  int64_t frame = 0;                          // global frame index
+  int64_t timestamp_ns = 0;
+  std::vector<std::vector<uint8_t>> images;   // per camera, [H, W, 3] RGB
+  std::vector<float> qpos;                    // [Dq]
+  std::vector<float> action;                  // [l, Da] rows a[t .. t+l)
+  std::vector<uint8_t> pad;                   // [l] 1 where the row is past the episode end
+};
+
+// A training window: frame t and frame t+h of one episode.
+struct Window {
+  int64_t index = 0;    // window id in [0, num_windows)
+  int64_t episode = 0;  // episode id
+  int64_t t = 0;        // step within the episode
+  Sample now;           // at t
+  Sample ahead;         // at t + h
+};
+
+struct ReaderOptions {
+  // Override the file's window index (0 / unset: use the file's h, l and pad mode).
+  int horizon = 0;
+  int chunk = 0;
+  std::string pad_mode;                 // "" = the file's
+  std::vector<int64_t> episodes;        // restrict windows to these episode ids (empty = all)
+};
+
+// Random access to windows. Safe to call Read() from many threads at once: HDF5 work (raw
+// chunk reads) is serialized, zstd decompression and assembly run in parallel.
+class Reader {
+ public:
+  // Throws std::runtime_error "PATH: ..." as ReadInfo does.
+  explicit Reader(const std::string& path, const ReaderOptions& options = {});
+  Reader(Reader&&) noexcept;
+  Reader& operator=(Reader&&) noexcept;
+  ~Reader();
+
+  const DatasetInfo& info() const;
+  int64_t num_windows() const;
+  int horizon() const;
+  int chunk() const;
+  PadMode pad_mode() const;
+  // Global start frame of each window.
+  const std::vector<int64_t>& windows() const;
+
+  // Fills `out` with window i, reusing its buffers. Throws std::out_of_range for a bad i and
+  // std::runtime_error naming the HDF5 object on a read or decompression failure.
+  void Read(int64_t i, Window* out) const;
+  Window Read(int64_t i) const;
+  // One camera image of one global frame: [H, W, 3] into `out` (resized as needed).
+  void ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) const;
+  // The compressed chunk of a frame as stored, and its decompression: the bare read bound.
+  void ReadRawChunk(int camera, int64_t frame, std::vector<uint8_t>* out) const;
+  // All qpos / action rows, [N, D], as held in memory.
+  const std::vector<float>& qpos() const;
+  const std::vector<float>& action() const;
+  const std::vector<int64_t>& timestamps() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Builds the window index: for every episode (in `episodes`) every t with t + h inside it.
+// Returns the global start frames.
+std::vector<int64_t> BuildWindowIndex(const std::vector<EpisodeInfo>& episodes, int horizon,
+                                      const std::vector<int64_t>& only_episodes = {});
+
+// One problem found by Validate.
+struct Problem {
+  std::string object;   // HDF5 path, e.g. "/frames/qpos"
+  std::string message;  // what is wrong, with the bad value and where
+};
+struct ValidateOptions {
+  bool check_images = true;   // decompress every image chunk (slow on big files)
+  ProgressFn progress;
+};
+// Checks layout and version, shapes across streams, increasing timestamps within episodes,
+// finite values, windows inside episodes, stats consistent with the data. Returns every problem
+// (empty = valid). Throws only when the file cannot be opened at all.
+std::vector<Problem> Validate(const std::string& path, const ValidateOptions& options = {});
+
+// Seeded split of episode ids. Fractions of the episodes go to val and test (rounded to the
+// nearest integer, at least one each when the fraction is > 0 and at least two episodes exist);
+// the rest to train. Deterministic across platforms (own Fisher-Yates on std::mt19937_64).
+struct SplitOptions {
+  double val_fraction = 0.1;
+  double test_fraction = 0.0;
+  uint64_t seed = 0;
+  // Reproduce the D3P authors' split exactly: numpy legacy RandomState(seed).permutation(E),
+  // test = first round(test_fraction*E), train = next int(test + (E-test)*(1-val_fraction)) -
+  // test, val = the rest (their training.py).
+  bool numpy_legacy = false;
+};
+std::vector<std::pair<std::string, std::vector<int64_t>>> MakeSplits(int64_t num_episodes,
+                                                                      const SplitOptions& options);
+// Writes the splits into the file (atomically: copy, write, rename), replacing existing ones.
+void WriteSplits(const std::string& path,
+                 const std::vector<std::pair<std::string, std::vector<int64_t>>>& splits);
+
+// Concatenates compatible files (same cameras and sizes, dims, fps, h, l, pad mode) into `out`.
+// Throws std::invalid_argument saying which input differs and how.
+struct MergeOptions {
+  ProgressFn progress;
+  int threads = 0;
+};
+void Merge(const std::vector<std::string>& inputs, const std::string& out,
+           const MergeOptions& options = {});
+
+// The built-in deterministic generator of synthetic episodes: cameras "front" and "wrist"
+// showing moving shapes driven by the 8-d joint trajectory (7 joints + gripper); actions are the
+// next observed joint state. Same options, same bytes.
+struct SyntheticOptions {
+  int episodes = 4;
+  int min_frames = 40;
+  int max_frames = 60;
+  int height = 64;
+  int width = 64;
+  uint64_t seed = 0;
+  double fps = 10.0;
+};
+Episode MakeSyntheticEpisode(const SyntheticOptions& options, int index);
+// Writes options.episodes synthetic episodes to `path`.
+void WriteSyntheticDataset(const std::string& path, const SyntheticOptions& options,
+                           const WriterOptions& writer_options, const ProgressFn& progress = {});
+
+// "d3p X.Y.Z"
+std::string Version();
+
+}  // namespace d3p::dataset

@@ -1,0 +1,133 @@
+#include <sstream>
+#include <stdexcept>
+
+#include "dataset/dataset.h"
+#include "dataset/layout.h"
+#include "dataset/writer_core.h"
+
+namespace d3p::dataset {
+namespace {
+
+std::string JsonString(const std::string& s) {
+  std::ostringstream o;
+  o << '"';
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') o << '\\' << c;
+    else if (c < 0x20) o << "\\u00" << "0123456789abcdef"[c >> 4] << "0123456789abcdef"[c & 15];
+    else o << c;
+  }
+  o << '"';
+  return o.str();
+}
+
+// Says how `b` differs from `a` in what merge needs equal, or "" if compatible.
+std::string Difference(const DatasetInfo& a, const DatasetInfo& b) {
+  std::ostringstream d;
+  if (a.cameras.size() != b.cameras.size()) {
+    d << a.cameras.size() << " cameras vs " << b.cameras.size();
+  } else {
+    for (size_t c = 0; c < a.cameras.size(); ++c) {
+      const CameraInfo &x = a.cameras[c], &y = b.cameras[c];
+      if (x.name != y.name || x.height != y.height || x.width != y.width) {
+        d << "camera " << c << " is " << x.name << " " << x.height << "x" << x.width << " vs "
+          << y.name << " " << y.height << "x" << y.width;
+        break;
+      }
+    }
+  }
+  auto diff = [&](const char* what, auto x, auto y) {
+    if (d.tellp() == 0 && x != y) d << what << " " << x << " vs " << y;
+  };
+  diff("qpos_dim", a.qpos_dim, b.qpos_dim);
+  diff("action_dim", a.action_dim, b.action_dim);
+  diff("fps", a.fps, b.fps);
+  diff("horizon h", a.horizon, b.horizon);
+  diff("chunk l", a.chunk, b.chunk);
+  diff("pad_mode", PadModeName(a.pad_mode), PadModeName(b.pad_mode));
+  diff("action_kind", a.action_kind, b.action_kind);
+  if (d.tellp() == 0 && a.joint_names != b.joint_names) d << "joint_names differ";
+  return d.str();
+}
+
+bool IsZstdFrame(const std::vector<uint8_t>& b) {
+  return b.size() >= 4 && b[0] == 0x28 && b[1] == 0xB5 && b[2] == 0x2F && b[3] == 0xFD;
+}
+
+}  // namespace
+
+void Merge(const std::vector<std::string>& inputs, const std::string& out,
+           const MergeOptions& options) {
+  if (inputs.empty()) throw std::invalid_argument("merge needs at least one input");
+  std::vector<DatasetInfo> infos;
+  for (const std::string& in : inputs) {
+    if (in == out) throw std::invalid_argument(out + ": output is also an input");
+    infos.push_back(ReadInfo(in));
+    std::string diff = Difference(infos.front(), infos.back());
+    if (!diff.empty())
+      throw std::invalid_argument(in + ": incompatible with " + inputs.front() + ": " + diff);
+  }
+  const DatasetInfo& first = infos.front();
+  WriterOptions wo;
+  wo.fps = first.fps;
+  wo.horizon = first.horizon;
+  wo.chunk = first.chunk;
+  wo.pad_mode = first.pad_mode;
+  wo.zstd_level = first.zstd_level > 0 ? first.zstd_level : 3;
+  wo.threads = options.threads;
+  wo.action_kind = first.action_kind;
+  wo.joint_names = first.joint_names;
+  std::ostringstream prov;
+  prov << "{\"merged_from\": [";
+  for (size_t i = 0; i < inputs.size(); ++i)
+    prov << (i ? ", " : "") << "{\"path\": " << JsonString(inputs[i])
+         << ", \"provenance\": " << (infos[i].provenance_json.empty() ? "{}" : infos[i].provenance_json)
+         << "}";
+  prov << "]}";
+  wo.provenance_json = prov.str();
+
+  internal::WriterCore core(out, wo);
+  std::vector<CameraInfo> cams = first.cameras;
+  core.SetLayout(cams, first.qpos_dim, first.action_dim, out);
+  int64_t total = 0, done = 0;
+  for (const DatasetInfo& info : infos) total += info.num_frames;
+  std::vector<uint8_t> pixels;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    Reader reader(inputs[i]);
+    const int dq = first.qpos_dim, da = first.action_dim;
+    for (const EpisodeInfo& ep : infos[i].episodes) {
+      internal::CompressedEpisode ce;
+      ce.num_frames = ep.length;
+      ce.source = ep.source;
+      ce.success = ep.success;
+      ce.qpos.assign(reader.qpos().begin() + ep.start * dq,
+                     reader.qpos().begin() + (ep.start + ep.length) * dq);
+      ce.action.assign(reader.action().begin() + ep.start * da,
+                       reader.action().begin() + (ep.start + ep.length) * da);
+      ce.timestamp_ns.assign(reader.timestamps().begin() + ep.start,
+                             reader.timestamps().begin() + ep.start + ep.length);
+      ce.chunks.resize(cams.size());
+      for (size_t c = 0; c < cams.size(); ++c) {
+        ce.chunks[c].resize(ep.length);
+        for (int64_t t = 0; t < ep.length; ++t) {
+          std::vector<uint8_t>& chunk = ce.chunks[c][t];
+          bool raw_ok = true;
+          try {
+            reader.ReadRawChunk(static_cast<int>(c), ep.start + t, &chunk);
+          } catch (const std::runtime_error&) {
+            raw_ok = false;  // another chunk layout: decode and recompress
+          }
+          if (!raw_ok || !IsZstdFrame(chunk)) {
+            reader.ReadImage(static_cast<int>(c), ep.start + t, &pixels);
+            chunk = internal::ZstdCompress(pixels.data(), pixels.size(), wo.zstd_level);
+          }
+        }
+      }
+      core.AddCompressed(ce);
+      done += ep.length;
+      if (options.progress) options.progress(done, total);
+    }
+  }
+  core.Finish();
+}
+
+}  // namespace d3p::dataset

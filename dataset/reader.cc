@@ -1,0 +1,254 @@
+#include <zstd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+#include "dataset/dataset.h"
+#include "dataset/layout.h"
+
+namespace d3p::dataset {
+
+using internal::Fail;
+using internal::Handle;
+
+struct Reader::Impl {
+  std::string path;
+  DatasetInfo info;
+  Handle file;
+  std::vector<Handle> images;       // one dataset per camera
+  std::vector<bool> fast_chunks;    // chunk [1, H, W, 3] with only zstd (or no) filter
+  std::vector<float> qpos, action;
+  std::vector<int64_t> timestamps;
+  std::vector<int64_t> windows;
+  std::vector<int64_t> episode_starts;
+  int horizon = 0;
+  int chunk = 0;
+  PadMode pad_mode = PadMode::kZeroMask;
+
+  void FillSample(int64_t frame, int64_t episode_end, Sample* s) const;
+  int64_t EpisodeOf(int64_t frame) const {
+    auto it = std::upper_bound(episode_starts.begin(), episode_starts.end(), frame);
+    return static_cast<int64_t>(it - episode_starts.begin()) - 1;
+  }
+};
+
+namespace {
+
+// True when every chunk is exactly one frame and the only filter is zstd: then the reader
+// fetches raw chunks under the HDF5 lock and decompresses outside it.
+bool HasFastChunks(hid_t dset, const CameraInfo& cam) {
+  Handle dcpl(H5Dget_create_plist(dset));
+  if (H5Pget_layout(dcpl) != H5D_CHUNKED) return false;
+  hsize_t chunk[4];
+  if (H5Pget_chunk(dcpl, 4, chunk) != 4) return false;
+  if (chunk[0] != 1 || chunk[1] != hsize_t(cam.height) || chunk[2] != hsize_t(cam.width) ||
+      chunk[3] != 3)
+    return false;
+  int n = H5Pget_nfilters(dcpl);
+  if (n > 1) return false;
+  if (n == 1) {
+    unsigned flags = 0;
+    size_t nelem = 0;
+    char name[64];
+    H5Z_filter_t id = H5Pget_filter2(dcpl, 0, &flags, &nelem, nullptr, sizeof(name), name, nullptr);
+    if (id != kZstdFilterId) return false;
+  }
+  Handle type(H5Dget_type(dset));
+  return H5Tget_class(type) == H5T_INTEGER && H5Tget_size(type) == 1;
+}
+
+}  // namespace
+
+Reader::Reader(const std::string& path, const ReaderOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.path = path;
+  std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+  m.file = internal::OpenFile(path, false);
+  m.info = internal::ReadInfoFromFile(m.file, path);
+  for (const CameraInfo& cam : m.info.cameras) {
+    Handle d = internal::OpenDataset(m.file, path, internal::kImages + cam.name);
+    std::vector<hsize_t> s = internal::Shape(d);
+    if (static_cast<int64_t>(s[0]) != m.info.num_frames)
+      Fail(path, internal::kImages + cam.name,
+           std::to_string(s[0]) + " frames, the episode table has " +
+               std::to_string(m.info.num_frames));
+    m.fast_chunks.push_back(HasFastChunks(d, cam));
+    m.images.push_back(std::move(d));
+  }
+  m.qpos = internal::ReadFloats(m.file, path, internal::kQpos);
+  m.action = internal::ReadFloats(m.file, path, internal::kAction);
+  m.timestamps = internal::ReadInt64s(m.file, path, internal::kTimestamps);
+  const int64_t n = m.info.num_frames;
+  if (static_cast<int64_t>(m.qpos.size()) != n * m.info.qpos_dim)
+    Fail(path, internal::kQpos, "row count differs from the episode table");
+  if (static_cast<int64_t>(m.action.size()) != n * m.info.action_dim)
+    Fail(path, internal::kAction, "row count differs from the episode table");
+  if (static_cast<int64_t>(m.timestamps.size()) != n)
+    Fail(path, internal::kTimestamps, "row count differs from the episode table");
+  int64_t expect = 0;
+  for (size_t e = 0; e < m.info.episodes.size(); ++e) {
+    const EpisodeInfo& ep = m.info.episodes[e];
+    if (ep.start != expect || ep.length < 1)
+      Fail(path, internal::kEpStart, "episode " + std::to_string(e) + " starts at " +
+                                         std::to_string(ep.start) + ", expected " +
+                                         std::to_string(expect));
+    expect += ep.length;
+    m.episode_starts.push_back(ep.start);
+  }
+  m.horizon = options.horizon > 0 ? options.horizon : m.info.horizon;
+  m.chunk = options.chunk > 0 ? options.chunk : m.info.chunk;
+  m.pad_mode = options.pad_mode.empty() ? m.info.pad_mode : ParsePadMode(options.pad_mode);
+  if (options.horizon > 0 || !options.episodes.empty()) {
+    m.windows = BuildWindowIndex(m.info.episodes, m.horizon, options.episodes);
+  } else {
+    m.windows = internal::ReadInt64s(m.file, path, internal::kWindows);
+    for (size_t i = 0; i < m.windows.size(); ++i) {
+      int64_t w = m.windows[i];
+      int64_t e = w >= 0 && w < n ? m.EpisodeOf(w) : -1;
+      if (e < 0 || w + m.horizon >= m.info.episodes[e].start + m.info.episodes[e].length)
+        Fail(path, internal::kWindows, "window " + std::to_string(i) + " (frame " +
+                                           std::to_string(w) + ") is not inside an episode");
+    }
+  }
+}
+
+Reader::Reader(Reader&&) noexcept = default;
+Reader& Reader::operator=(Reader&&) noexcept = default;
+Reader::~Reader() {
+  if (impl_) {
+    std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+    impl_.reset();
+  }
+}
+
+const DatasetInfo& Reader::info() const { return impl_->info; }
+int64_t Reader::num_windows() const { return static_cast<int64_t>(impl_->windows.size()); }
+int Reader::horizon() const { return impl_->horizon; }
+int Reader::chunk() const { return impl_->chunk; }
+PadMode Reader::pad_mode() const { return impl_->pad_mode; }
+const std::vector<int64_t>& Reader::windows() const { return impl_->windows; }
+const std::vector<float>& Reader::qpos() const { return impl_->qpos; }
+const std::vector<float>& Reader::action() const { return impl_->action; }
+const std::vector<int64_t>& Reader::timestamps() const { return impl_->timestamps; }
+
+namespace {
+// Fetches the stored bytes of one frame's chunk under the HDF5 lock. Returns false when the
+// chunk was stored with its filter skipped (raw pixels).
+bool FetchChunk(const std::string& path, const std::string& object, hid_t dset, int64_t frame,
+                std::vector<uint8_t>* out) {
+  hsize_t offset[4] = {hsize_t(frame), 0, 0, 0};
+  std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+  hsize_t size = 0;
+  if (H5Dget_chunk_storage_size(dset, offset, &size) < 0 || size == 0)
+    Fail(path, object, "chunk of frame " + std::to_string(frame) + " is missing");
+  out->resize(size);
+  uint32_t filter_mask = 0;
+  if (H5Dread_chunk(dset, H5P_DEFAULT, offset, &filter_mask, out->data()) < 0)
+    Fail(path, object, "cannot read the chunk of frame " + std::to_string(frame) +
+                           " (truncated file?)");
+  return (filter_mask & 1u) == 0;
+}
+}  // namespace
+
+void Reader::ReadRawChunk(int camera, int64_t frame, std::vector<uint8_t>* out) const {
+  const Impl& m = *impl_;
+  if (camera < 0 || camera >= static_cast<int>(m.images.size()))
+    throw std::out_of_range("camera " + std::to_string(camera) + " does not exist");
+  if (frame < 0 || frame >= m.info.num_frames)
+    throw std::out_of_range("frame " + std::to_string(frame) + " does not exist");
+  const std::string object = internal::kImages + m.info.cameras[camera].name;
+  if (!m.fast_chunks[camera]) Fail(m.path, object, "not stored as one zstd chunk per frame");
+  FetchChunk(m.path, object, m.images[camera], frame, out);
+}
+
+void Reader::ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) const {
+  const Impl& m = *impl_;
+  if (camera < 0 || camera >= static_cast<int>(m.images.size()))
+    throw std::out_of_range("camera " + std::to_string(camera) + " does not exist");
+  const CameraInfo& cam = m.info.cameras[camera];
+  const size_t bytes = size_t(cam.height) * cam.width * 3;
+  out->resize(bytes);
+  if (frame < 0 || frame >= m.info.num_frames)
+    throw std::out_of_range("frame " + std::to_string(frame) + " does not exist");
+  if (m.fast_chunks[camera]) {
+    thread_local std::vector<uint8_t> raw;
+    const std::string object = internal::kImages + cam.name;
+    if (!FetchChunk(m.path, object, m.images[camera], frame, &raw)) {
+      if (raw.size() != bytes) Fail(m.path, object, "unfiltered chunk has the wrong size");
+      std::memcpy(out->data(), raw.data(), bytes);
+      return;
+    }
+    size_t n = ZSTD_decompress(out->data(), bytes, raw.data(), raw.size());
+    if (ZSTD_isError(n) || n != bytes)
+      Fail(m.path, internal::kImages + cam.name,
+           "frame " + std::to_string(frame) + ": corrupt zstd chunk (" +
+               (ZSTD_isError(n) ? ZSTD_getErrorName(n) : "wrong size") + ")");
+    return;
+  }
+  std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+  Handle fspace(H5Dget_space(m.images[camera]));
+  hsize_t start[4] = {hsize_t(frame), 0, 0, 0};
+  hsize_t count[4] = {1, hsize_t(cam.height), hsize_t(cam.width), 3};
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  Handle mspace(H5Screate_simple(4, count, nullptr));
+  if (H5Dread(m.images[camera], H5T_NATIVE_UINT8, mspace, fspace, H5P_DEFAULT, out->data()) < 0)
+    Fail(m.path, internal::kImages + cam.name,
+         "cannot read frame " + std::to_string(frame) + " (truncated or corrupt)");
+}
+
+void Reader::Impl::FillSample(int64_t frame, int64_t episode_end, Sample* s) const {
+  const int dq = info.qpos_dim;
+  const int da = info.action_dim;
+  s->frame = frame;
+  s->timestamp_ns = timestamps[frame];
+  s->qpos.assign(qpos.begin() + frame * dq, qpos.begin() + (frame + 1) * dq);
+  s->action.resize(size_t(chunk) * da);
+  s->pad.resize(chunk);
+  for (int r = 0; r < chunk; ++r) {
+    int64_t src = frame + r;
+    float* row = s->action.data() + size_t(r) * da;
+    if (src < episode_end) {
+      std::memcpy(row, action.data() + src * da, sizeof(float) * da);
+      s->pad[r] = 0;
+    } else {
+      s->pad[r] = 1;
+      if (pad_mode == PadMode::kZeroMask)
+        std::fill(row, row + da, 0.0f);
+      else
+        std::memcpy(row, action.data() + (episode_end - 1) * da, sizeof(float) * da);
+    }
+  }
+}
+
+void Reader::Read(int64_t i, Window* out) const {
+  const Impl& m = *impl_;
+  if (i < 0 || i >= num_windows())
+    throw std::out_of_range("window " + std::to_string(i) + " out of range [0, " +
+                            std::to_string(num_windows()) + ")");
+  const int64_t frame = m.windows[i];
+  const int64_t e = m.EpisodeOf(frame);
+  const EpisodeInfo& ep = m.info.episodes[e];
+  const int64_t end = ep.start + ep.length;
+  out->index = i;
+  out->episode = e;
+  out->t = frame - ep.start;
+  m.FillSample(frame, end, &out->now);
+  m.FillSample(frame + m.horizon, end, &out->ahead);
+  const size_t cams = m.images.size();
+  out->now.images.resize(cams);
+  out->ahead.images.resize(cams);
+  for (size_t c = 0; c < cams; ++c) {
+    ReadImage(static_cast<int>(c), frame, &out->now.images[c]);
+    ReadImage(static_cast<int>(c), frame + m.horizon, &out->ahead.images[c]);
+  }
+}
+
+Window Reader::Read(int64_t i) const {
+  Window w;
+  Read(i, &w);
+  return w;
+}
+
+}  // namespace d3p::dataset

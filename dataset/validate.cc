@@ -1,0 +1,227 @@
+#include <zstd.h>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "dataset/dataset.h"
+#include "dataset/layout.h"
+
+namespace d3p::dataset {
+namespace {
+
+using internal::Handle;
+
+class Checker {
+ public:
+  explicit Checker(std::vector<Problem>* out) : out_(out) {}
+  void Add(const std::string& object, const std::string& message) {
+    out_->push_back({object, message});
+  }
+  // Runs `fn`, turning a thrown error into a problem of `object`.
+  template <typename Fn>
+  bool Try(const std::string& object, Fn fn) {
+    try {
+      fn();
+      return true;
+    } catch (const std::exception& e) {
+      std::string msg = e.what();
+      // ReadInfo-style messages start with "PATH: OBJECT: "; keep the last part.
+      size_t cut = msg.rfind(": ");
+      Add(object, cut == std::string::npos ? msg : msg.substr(cut + 2));
+      return false;
+    }
+  }
+
+ private:
+  std::vector<Problem>* out_;
+};
+
+bool Near(float a, float b) {
+  return std::fabs(a - b) <= 1e-5f * std::max(1.0f, std::max(std::fabs(a), std::fabs(b)));
+}
+
+void CheckStats(Checker& ck, const std::string& stream, const Stats& stored,
+                const std::vector<float>& x, int64_t n, int dim) {
+  if (n == 0 || static_cast<int64_t>(x.size()) != n * dim) return;
+  Stats s = ComputeStats(x, n, dim);
+  struct F { const char* name; const std::vector<float>& a; const std::vector<float>& b; };
+  for (const F& f : {F{"p02", stored.p02, s.p02}, F{"p98", stored.p98, s.p98},
+                     F{"min", stored.min, s.min}, F{"max", stored.max, s.max},
+                     F{"mean", stored.mean, s.mean}, F{"std", stored.std, s.std}}) {
+    std::string object = "/stats/" + stream + "/" + f.name;
+    if (f.a.size() != f.b.size()) {
+      ck.Add(object, "has " + std::to_string(f.a.size()) + " values, the stream has " +
+                         std::to_string(dim) + " dims");
+      continue;
+    }
+    for (size_t d = 0; d < f.a.size(); ++d)
+      if (!Near(f.a[d], f.b[d])) {
+        std::ostringstream m;
+        m << "dim " << d << " is " << f.a[d] << " but the data gives " << f.b[d];
+        ck.Add(object, m.str());
+        break;
+      }
+  }
+}
+
+}  // namespace
+
+std::vector<Problem> Validate(const std::string& path, const ValidateOptions& options) {
+  using namespace internal;
+  std::vector<Problem> problems;
+  Checker ck(&problems);
+  std::lock_guard<std::mutex> lock(Hdf5Mutex());
+  Handle f = OpenFile(path, false);
+  DatasetInfo info;
+  if (!ck.Try("/", [&] { info = ReadInfoFromFile(f, path, false); })) return problems;
+  if (info.format_version != kFormatVersion)
+    ck.Add("/", "format_version " + std::to_string(info.format_version) + " (this d3p reads " +
+                    std::to_string(kFormatVersion) + ")");
+  if (info.fps <= 0 || !std::isfinite(info.fps))
+    ck.Add("/", "fps is " + std::to_string(info.fps));
+  if (info.horizon < 1) ck.Add(kIndex, "h is " + std::to_string(info.horizon));
+  if (info.chunk < 1) ck.Add(kIndex, "l is " + std::to_string(info.chunk));
+  const int64_t n = info.num_frames;
+
+  // Episode table: contiguous, positive lengths.
+  int64_t expect = 0;
+  for (size_t e = 0; e < info.episodes.size(); ++e) {
+    const EpisodeInfo& ep = info.episodes[e];
+    if (ep.start != expect)
+      ck.Add(kEpStart, "episode " + std::to_string(e) + " starts at " + std::to_string(ep.start) +
+                           ", expected " + std::to_string(expect));
+    if (ep.length < 1)
+      ck.Add(kEpLength, "episode " + std::to_string(e) + " has length " +
+                            std::to_string(ep.length));
+    if (ep.success < -1 || ep.success > 1)
+      ck.Add(kEpSuccess, "episode " + std::to_string(e) + " has success " +
+                             std::to_string(ep.success));
+    expect = ep.start + ep.length;
+  }
+  if (info.episodes.empty()) ck.Add("/episodes", "no episodes");
+
+  // Streams: same frame count everywhere, finite values.
+  std::vector<float> qpos, action;
+  std::vector<int64_t> ts;
+  ck.Try(kQpos, [&] { qpos = ReadFloats(f, path, kQpos); });
+  ck.Try(kAction, [&] { action = ReadFloats(f, path, kAction); });
+  ck.Try(kTimestamps, [&] { ts = ReadInt64s(f, path, kTimestamps); });
+  auto rows = [&](const std::string& object, size_t size, int dim) {
+    if (dim > 0 && static_cast<int64_t>(size) != n * dim)
+      ck.Add(object, std::to_string(size / dim) + " rows, the episode table has " +
+                         std::to_string(n) + " frames");
+  };
+  rows(kQpos, qpos.size(), info.qpos_dim);
+  rows(kAction, action.size(), info.action_dim);
+  rows(kTimestamps, ts.size(), 1);
+  for (const CameraInfo& cam : info.cameras) {
+    Handle d = OpenDataset(f, path, kImages + cam.name);
+    int64_t frames = static_cast<int64_t>(Shape(d)[0]);
+    if (frames != n)
+      ck.Add(kImages + cam.name, std::to_string(frames) + " frames, the episode table has " +
+                                     std::to_string(n));
+  }
+  if (!info.joint_names.empty() && static_cast<int>(info.joint_names.size()) != info.qpos_dim)
+    ck.Add(kJointNames, std::to_string(info.joint_names.size()) + " names for qpos_dim " +
+                            std::to_string(info.qpos_dim));
+  auto finite = [&](const std::string& object, const std::vector<float>& v, int dim) {
+    int64_t bad = 0;
+    std::string first;
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]) && bad++ == 0)
+        first = "frame " + std::to_string(i / dim) + " dim " + std::to_string(i % dim) + " is " +
+                std::to_string(v[i]);
+    if (bad) ck.Add(object, std::to_string(bad) + " non-finite values; first: " + first);
+  };
+  finite(kQpos, qpos, std::max(1, info.qpos_dim));
+  finite(kAction, action, std::max(1, info.action_dim));
+
+  // Timestamps increase within every episode.
+  if (static_cast<int64_t>(ts.size()) == n) {
+    for (size_t e = 0; e < info.episodes.size(); ++e) {
+      const EpisodeInfo& ep = info.episodes[e];
+      for (int64_t i = ep.start + 1; i < ep.start + ep.length && i < n; ++i)
+        if (ts[i] <= ts[i - 1]) {
+          ck.Add(kTimestamps, "episode " + std::to_string(e) + " frame " +
+                                  std::to_string(i - ep.start) + ": " + std::to_string(ts[i]) +
+                                  " ns after " + std::to_string(ts[i - 1]) + " ns");
+          break;
+        }
+    }
+  }
+
+  // Windows: inside episodes, and exactly the index for h.
+  std::vector<int64_t> windows;
+  if (ck.Try(kWindows, [&] { windows = ReadInt64s(f, path, kWindows); }) && info.horizon >= 1) {
+    std::vector<int64_t> want = BuildWindowIndex(info.episodes, info.horizon);
+    if (windows != want) {
+      std::set<int64_t> have(windows.begin(), windows.end());
+      int64_t outside = 0;
+      for (int64_t w : windows) {
+        bool ok = false;
+        for (const EpisodeInfo& ep : info.episodes)
+          if (w >= ep.start && w + info.horizon < ep.start + ep.length) ok = true;
+        outside += !ok;
+      }
+      ck.Add(kWindows, std::to_string(windows.size()) + " windows, " + std::to_string(outside) +
+                           " outside their episode; the index for h=" +
+                           std::to_string(info.horizon) + " has " + std::to_string(want.size()));
+    }
+  }
+
+  CheckStats(ck, "qpos", info.qpos_stats, qpos, n, info.qpos_dim);
+  CheckStats(ck, "action", info.action_stats, action, n, info.action_dim);
+
+  // Splits name existing episodes, each at most once.
+  std::set<int64_t> seen;
+  for (const auto& [name, ids] : info.splits)
+    for (int64_t id : ids) {
+      if (id < 0 || id >= static_cast<int64_t>(info.episodes.size()))
+        ck.Add(kSplits + "/" + name, "episode " + std::to_string(id) + " does not exist");
+      else if (!seen.insert(id).second)
+        ck.Add(kSplits + "/" + name, "episode " + std::to_string(id) + " is in two splits");
+    }
+
+  // Every image chunk decompresses to one frame.
+  if (options.check_images) {
+    int64_t total = n * static_cast<int64_t>(info.cameras.size()), done = 0;
+    std::vector<uint8_t> raw, pix;
+    for (const CameraInfo& cam : info.cameras) {
+      const std::string object = kImages + cam.name;
+      Handle d = OpenDataset(f, path, object);
+      const size_t bytes = size_t(cam.height) * cam.width * 3;
+      pix.resize(bytes);
+      int64_t bad = 0;
+      std::string first;
+      int64_t frames = std::min<int64_t>(n, static_cast<int64_t>(Shape(d)[0]));
+      for (int64_t i = 0; i < frames; ++i) {
+        hsize_t offset[4] = {hsize_t(i), 0, 0, 0};
+        hsize_t size = 0;
+        uint32_t mask = 0;
+        std::string err;
+        if (H5Dget_chunk_storage_size(d, offset, &size) < 0 || size == 0) {
+          err = "chunk missing";
+        } else {
+          raw.resize(size);
+          if (H5Dread_chunk(d, H5P_DEFAULT, offset, &mask, raw.data()) < 0) {
+            err = "chunk unreadable";
+          } else if (mask & 1u) {
+            if (size != bytes) err = "raw chunk of " + std::to_string(size) + " bytes";
+          } else {
+            size_t got = ZSTD_decompress(pix.data(), bytes, raw.data(), raw.size());
+            if (ZSTD_isError(got)) err = ZSTD_getErrorName(got);
+            else if (got != bytes) err = "decompressed to " + std::to_string(got) + " bytes";
+          }
+        }
+        if (!err.empty() && bad++ == 0) first = "frame " + std::to_string(i) + ": " + err;
+        if (options.progress && (++done % 256 == 0 || done == total))
+          options.progress(done, total);
+      }
+      if (bad) ck.Add(object, std::to_string(bad) + " corrupt frames; first: " + first);
+    }
+  }
+  return problems;
+}
+
+}  // namespace d3p::dataset

@@ -1,0 +1,374 @@
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "dataset/dataset.h"
+#include "dataset/layout.h"
+#include "dataset/writer_core.h"
+
+namespace d3p::dataset {
+namespace internal {
+
+void CheckName(const std::string& what, const std::string& name) {
+  bool ok = !name.empty() && name.size() <= 64;
+  for (char c : name)
+    ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.');
+  if (!ok)
+    throw std::invalid_argument(what + " name '" + name +
+                                "' must be 1-64 characters of [A-Za-z0-9_.-]");
+}
+
+WriterCore::WriterCore(const std::string& path, const WriterOptions& options)
+    : path_(path), partial_(path + ".partial"), options_(options) {
+  InitHdf5();
+  if (options.fps <= 0 || !std::isfinite(options.fps))
+    throw std::invalid_argument("fps must be > 0, got " + std::to_string(options.fps));
+  if (options.horizon < 1) throw std::invalid_argument("horizon h must be >= 1");
+  if (options.chunk < 1) throw std::invalid_argument("chunk l must be >= 1");
+  if (options.zstd_level < 1 || options.zstd_level > 22)
+    throw std::invalid_argument("zstd level must be in 1..22");
+  created_by_ = Version();
+  unlink(partial_.c_str());  // a stale partial from a killed run
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
+  H5Pset_obj_track_times(fcpl, false);
+  hid_t f = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+  if (f < 0) Fail(partial_, "", "cannot create (directory missing or not writable?)");
+  file_ = Handle(f);
+}
+
+WriterCore::WriterCore(const std::string& path) : path_(path), partial_(path + ".partial") {
+  InitHdf5();
+  DatasetInfo info;
+  {
+    Handle f = OpenFile(path, false);
+    info = ReadInfoFromFile(f, path);
+  }
+  options_.fps = info.fps;
+  options_.horizon = info.horizon;
+  options_.chunk = info.chunk;
+  options_.pad_mode = info.pad_mode;
+  options_.zstd_level = info.zstd_level > 0 ? info.zstd_level : 3;
+  options_.action_kind = info.action_kind;
+  options_.joint_names = info.joint_names;
+  options_.provenance_json = info.provenance_json;
+  created_by_ = Version();
+  unlink(partial_.c_str());
+  CopyFile(path, partial_);
+  file_ = OpenFile(partial_, true);
+  cameras_ = info.cameras;
+  qpos_dim_ = info.qpos_dim;
+  action_dim_ = info.action_dim;
+  num_frames_ = info.num_frames;
+  episodes_ = info.episodes;
+  all_qpos_ = ReadFloats(file_, path, kQpos);
+  all_action_ = ReadFloats(file_, path, kAction);
+  layout_ready_ = !episodes_.empty();
+  DeleteIfExists(file_, kSplits);
+}
+
+WriterCore::~WriterCore() {
+  if (!finished_) {
+    file_.Reset();
+    unlink(partial_.c_str());
+  }
+}
+
+void WriterCore::SetLayout(const std::vector<CameraInfo>& cameras, int qpos_dim, int action_dim,
+                           const std::string& where) {
+  if (layout_ready_) {
+    if (cameras.size() != cameras_.size())
+      throw std::invalid_argument(where + ": has " + std::to_string(cameras.size()) +
+                                  " cameras, the file has " + std::to_string(cameras_.size()));
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      const CameraInfo& a = cameras[c];
+      const CameraInfo& b = cameras_[c];
+      if (a.name != b.name || a.height != b.height || a.width != b.width)
+        throw std::invalid_argument(where + ": camera " + std::to_string(c) + " is " + a.name +
+                                    " " + std::to_string(a.height) + "x" +
+                                    std::to_string(a.width) + ", the file has " + b.name + " " +
+                                    std::to_string(b.height) + "x" + std::to_string(b.width));
+    }
+    if (qpos_dim != qpos_dim_)
+      throw std::invalid_argument(where + ": qpos_dim " + std::to_string(qpos_dim) +
+                                  ", the file has " + std::to_string(qpos_dim_));
+    if (action_dim != action_dim_)
+      throw std::invalid_argument(where + ": action_dim " + std::to_string(action_dim) +
+                                  ", the file has " + std::to_string(action_dim_));
+    return;
+  }
+  if (qpos_dim < 1 || action_dim < 1)
+    throw std::invalid_argument(where + ": qpos_dim and action_dim must be >= 1");
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    CheckName("camera", cameras[c].name);
+    for (size_t d = 0; d < c; ++d)
+      if (cameras[d].name == cameras[c].name)
+        throw std::invalid_argument(where + ": camera name '" + cameras[c].name + "' twice");
+    if (cameras[c].height < 1 || cameras[c].width < 1)
+      throw std::invalid_argument(where + ": camera " + cameras[c].name + " has size " +
+                                  std::to_string(cameras[c].height) + "x" +
+                                  std::to_string(cameras[c].width));
+  }
+  if (!options_.joint_names.empty() &&
+      static_cast<int>(options_.joint_names.size()) != qpos_dim)
+    throw std::invalid_argument(where + ": " + std::to_string(options_.joint_names.size()) +
+                                " joint names for qpos_dim " + std::to_string(qpos_dim));
+  cameras_ = cameras;
+  qpos_dim_ = qpos_dim;
+  action_dim_ = action_dim;
+  CreateLayout();
+  layout_ready_ = true;
+}
+
+void WriterCore::CreateLayout() {
+  CreateGroups(file_, "/frames/images");
+  Handle dcpl_filter_props;
+  for (const CameraInfo& cam : cameras_) {
+    hsize_t dims[4] = {0, hsize_t(cam.height), hsize_t(cam.width), 3};
+    hsize_t maxdims[4] = {H5S_UNLIMITED, dims[1], dims[2], 3};
+    hsize_t chunk[4] = {1, dims[1], dims[2], 3};
+    Handle space(H5Screate_simple(4, dims, maxdims));
+    Handle dcpl = DatasetCreateProps();
+    H5Pset_chunk(dcpl, 4, chunk);
+    unsigned level = static_cast<unsigned>(options_.zstd_level);
+    H5Pset_filter(dcpl, kZstdFilterId, H5Z_FLAG_MANDATORY, 1, &level);
+    std::string name = kImages + cam.name;
+    Handle d(H5Dcreate2(file_, name.c_str(), H5T_STD_U8LE, space, H5P_DEFAULT, dcpl,
+                        H5P_DEFAULT));
+    if (!d.valid()) Fail(partial_, name, "cannot create dataset");
+    WriteAttrString(d, "layout", "NHWC");
+    WriteAttrString(d, "color", "RGB");
+  }
+  struct Low { std::string name; hid_t type; int dim; const char* unit; };
+  for (const Low& s : {Low{kQpos, H5T_IEEE_F32LE, qpos_dim_, "rad|m; gripper as recorded"},
+                       Low{kAction, H5T_IEEE_F32LE, action_dim_, "same units as qpos"},
+                       Low{kTimestamps, H5T_STD_I64LE, 1, "ns"}}) {
+    int rank = s.name == kTimestamps ? 1 : 2;
+    hsize_t dims[2] = {0, hsize_t(s.dim)};
+    hsize_t maxdims[2] = {H5S_UNLIMITED, hsize_t(s.dim)};
+    hsize_t chunk[2] = {kLowDimChunkRows, hsize_t(s.dim)};
+    Handle space(H5Screate_simple(rank, dims, maxdims));
+    Handle dcpl = DatasetCreateProps();
+    H5Pset_chunk(dcpl, rank, chunk);
+    unsigned level = static_cast<unsigned>(options_.zstd_level);
+    H5Pset_filter(dcpl, kZstdFilterId, H5Z_FLAG_MANDATORY, 1, &level);
+    Handle d(H5Dcreate2(file_, s.name.c_str(), s.type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
+    if (!d.valid()) Fail(partial_, s.name, "cannot create dataset");
+    WriteAttrString(d, "unit", s.unit);
+  }
+}
+
+void WriterCore::CheckEpisode(const Episode& e) const {
+  std::string where = path_ + ": episode " + std::to_string(episodes_.size()) +
+                      (e.source.empty() ? "" : " (" + e.source + ")");
+  if (e.num_frames < 1) throw std::invalid_argument(where + ": has no frames");
+  const int64_t t = e.num_frames;
+  if (e.qpos_dim < 1 || static_cast<int64_t>(e.qpos.size()) != t * e.qpos_dim)
+    throw std::invalid_argument(where + ": qpos has " + std::to_string(e.qpos.size()) +
+                                " values, expected T*Dq = " + std::to_string(t) + "*" +
+                                std::to_string(e.qpos_dim));
+  if (e.action_dim < 1 || static_cast<int64_t>(e.action.size()) != t * e.action_dim)
+    throw std::invalid_argument(where + ": action has " + std::to_string(e.action.size()) +
+                                " values, expected T*Da = " + std::to_string(t) + "*" +
+                                std::to_string(e.action_dim));
+  if (static_cast<int64_t>(e.timestamp_ns.size()) != t)
+    throw std::invalid_argument(where + ": " + std::to_string(e.timestamp_ns.size()) +
+                                " timestamps for " + std::to_string(t) + " frames");
+  for (int64_t i = 1; i < t; ++i)
+    if (e.timestamp_ns[i] <= e.timestamp_ns[i - 1])
+      throw std::invalid_argument(where + ": timestamp_ns not increasing at frame " +
+                                  std::to_string(i) + " (" + std::to_string(e.timestamp_ns[i - 1]) +
+                                  " then " + std::to_string(e.timestamp_ns[i]) + ")");
+  auto check_finite = [&](const std::vector<float>& v, int dim, const char* name) {
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]))
+        throw std::invalid_argument(where + ": " + name + " frame " + std::to_string(i / dim) +
+                                    " dim " + std::to_string(i % dim) + " is " +
+                                    std::to_string(v[i]));
+  };
+  check_finite(e.qpos, e.qpos_dim, "qpos");
+  check_finite(e.action, e.action_dim, "action");
+  for (const CameraFrames& cam : e.cameras) {
+    size_t want = size_t(t) * cam.height * cam.width * 3;
+    if (cam.pixels.size() != want)
+      throw std::invalid_argument(where + ": camera " + cam.name + " has " +
+                                  std::to_string(cam.pixels.size()) + " bytes, expected T*H*W*3 = " +
+                                  std::to_string(want));
+  }
+  if (e.success < -1 || e.success > 1)
+    throw std::invalid_argument(where + ": success must be -1, 0 or 1");
+}
+
+std::vector<std::vector<uint8_t>> WriterCore::CompressCamera(const CameraFrames& cam,
+                                                             int64_t frames) const {
+  std::vector<std::vector<uint8_t>> out(frames);
+  const size_t frame_bytes = size_t(cam.height) * cam.width * 3;
+  int threads = options_.threads > 0 ? options_.threads
+                                     : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, std::min<int>(threads, static_cast<int>(frames)));
+  auto work = [&](int k) {
+    for (int64_t i = k; i < frames; i += threads)
+      out[i] = ZstdCompress(cam.pixels.data() + i * frame_bytes, frame_bytes, options_.zstd_level);
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int k = 0; k < threads; ++k) pool.emplace_back(work, k);
+    for (std::thread& th : pool) th.join();
+  }
+  return out;
+}
+
+void WriterCore::ExtendAndWrite(const std::string& name, const void* data, hid_t mem_type,
+                                int64_t rows, int64_t row_elems) {
+  Handle d = OpenDataset(file_, partial_, name);
+  std::vector<hsize_t> dims = Shape(d);
+  hsize_t old_rows = dims[0];
+  dims[0] += rows;
+  if (H5Dset_extent(d, dims.data()) < 0) Fail(partial_, name, "cannot extend");
+  Handle fspace(H5Dget_space(d));
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
+  start[0] = old_rows;
+  count[0] = rows;
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  hsize_t n = rows * row_elems;
+  Handle mspace(H5Screate_simple(1, &n, nullptr));
+  if (H5Dwrite(d, mem_type, mspace, fspace, H5P_DEFAULT, data) < 0)
+    Fail(partial_, name, "write failed (disk full?)");
+}
+
+void WriterCore::AddCompressed(const CompressedEpisode& e) {
+  const int64_t t = e.num_frames;
+  for (size_t c = 0; c < cameras_.size(); ++c) {
+    std::string name = kImages + cameras_[c].name;
+    Handle d = OpenDataset(file_, partial_, name);
+    hsize_t dims[4] = {hsize_t(num_frames_ + t), hsize_t(cameras_[c].height),
+                       hsize_t(cameras_[c].width), 3};
+    if (H5Dset_extent(d, dims) < 0) Fail(partial_, name, "cannot extend");
+    for (int64_t i = 0; i < t; ++i) {
+      hsize_t offset[4] = {hsize_t(num_frames_ + i), 0, 0, 0};
+      const std::vector<uint8_t>& chunk = e.chunks[c][i];
+      if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, chunk.size(), chunk.data()) < 0)
+        Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + i));
+    }
+  }
+  ExtendAndWrite(kQpos, e.qpos.data(), H5T_NATIVE_FLOAT, t, qpos_dim_);
+  ExtendAndWrite(kAction, e.action.data(), H5T_NATIVE_FLOAT, t, action_dim_);
+  ExtendAndWrite(kTimestamps, e.timestamp_ns.data(), H5T_NATIVE_INT64, t, 1);
+  all_qpos_.insert(all_qpos_.end(), e.qpos.begin(), e.qpos.end());
+  all_action_.insert(all_action_.end(), e.action.begin(), e.action.end());
+  episodes_.push_back({num_frames_, t, e.source, e.success});
+  num_frames_ += t;
+}
+
+void WriterCore::Finish() {
+  if (finished_) throw std::logic_error("Writer::Finish called twice");
+  if (episodes_.empty()) throw std::invalid_argument(path_ + ": no episodes to write");
+  hid_t f = file_;
+  std::vector<int64_t> start, length;
+  std::vector<std::string> source;
+  std::vector<int8_t> success;
+  for (const EpisodeInfo& e : episodes_) {
+    start.push_back(e.start);
+    length.push_back(e.length);
+    source.push_back(e.source);
+    success.push_back(e.success);
+  }
+  WriteInt64s(f, kEpStart, start);
+  WriteInt64s(f, kEpLength, length);
+  WriteStrings(f, kEpSource, source);
+  WriteInt8s(f, kEpSuccess, success);
+
+  std::vector<int64_t> windows = BuildWindowIndex(episodes_, options_.horizon);
+  WriteInt64s(f, kWindows, windows);
+  {
+    Handle g(H5Gopen2(f, kIndex.c_str(), H5P_DEFAULT));
+    WriteAttrInt(g, "h", options_.horizon);
+    WriteAttrInt(g, "l", options_.chunk);
+    WriteAttrString(g, "pad_mode", PadModeName(options_.pad_mode));
+  }
+  auto write_stats = [&](const std::string& stream, const std::vector<float>& x, int dim) {
+    Stats s = ComputeStats(x, num_frames_, dim);
+    std::string base = kStats + stream + "/";
+    hsize_t d = dim;
+    WriteFloats(f, base + "p02", s.p02, {d});
+    WriteFloats(f, base + "p98", s.p98, {d});
+    WriteFloats(f, base + "min", s.min, {d});
+    WriteFloats(f, base + "max", s.max, {d});
+    WriteFloats(f, base + "mean", s.mean, {d});
+    WriteFloats(f, base + "std", s.std, {d});
+  };
+  write_stats("qpos", all_qpos_, qpos_dim_);
+  write_stats("action", all_action_, action_dim_);
+
+  std::vector<std::string> cams;
+  for (const CameraInfo& c : cameras_) cams.push_back(c.name);
+  WriteStrings(f, kCameras, cams);
+  WriteStrings(f, kJointNames, options_.joint_names);
+  WriteStringScalar(f, kProvenance, options_.provenance_json);
+
+  Handle root(H5Gopen2(f, "/", H5P_DEFAULT));
+  WriteAttrString(root, "format", kFormatName);
+  WriteAttrInt(root, "format_version", kFormatVersion);
+  WriteAttrDouble(root, "fps", options_.fps);
+  WriteAttrString(root, "action_kind", options_.action_kind);
+  WriteAttrString(root, "created_by", created_by_);
+  WriteAttrInt(root, "zstd_level", options_.zstd_level);
+  root.Reset();
+
+  if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) Fail(partial_, "", "flush failed (disk full?)");
+  file_.Reset();
+  FsyncAndRename(partial_, path_);
+  finished_ = true;
+}
+
+}  // namespace internal
+
+struct Writer::Impl {
+  std::unique_ptr<internal::WriterCore> core;
+};
+
+Writer::Writer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Writer::Writer(Writer&&) noexcept = default;
+Writer& Writer::operator=(Writer&&) noexcept = default;
+Writer::~Writer() = default;
+
+Writer Writer::Create(const std::string& path, const WriterOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->core = std::make_unique<internal::WriterCore>(path, options);
+  return Writer(std::move(impl));
+}
+
+Writer Writer::Append(const std::string& path) {
+  auto impl = std::make_unique<Impl>();
+  impl->core = std::make_unique<internal::WriterCore>(path);
+  return Writer(std::move(impl));
+}
+
+void Writer::Add(const Episode& episode) {
+  internal::WriterCore& core = *impl_->core;
+  core.CheckEpisode(episode);
+  std::vector<CameraInfo> cams;
+  for (const CameraFrames& c : episode.cameras) cams.push_back({c.name, c.height, c.width});
+  core.SetLayout(cams, episode.qpos_dim, episode.action_dim,
+                 core.path() + ": episode " + std::to_string(core.num_episodes()));
+  internal::CompressedEpisode ce;
+  ce.num_frames = episode.num_frames;
+  for (const CameraFrames& c : episode.cameras)
+    ce.chunks.push_back(core.CompressCamera(c, episode.num_frames));
+  ce.qpos = episode.qpos;
+  ce.action = episode.action;
+  ce.timestamp_ns = episode.timestamp_ns;
+  ce.source = episode.source;
+  ce.success = episode.success;
+  core.AddCompressed(ce);
+}
+
+int64_t Writer::num_episodes() const { return impl_->core->num_episodes(); }
+
+void Writer::Finish() { impl_->core->Finish(); }
+
+}  // namespace d3p::dataset

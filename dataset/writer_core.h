@@ -1,0 +1,69 @@
+// Internal: the writer's state, shared by Writer (which compresses episodes) and Merge (which
+// copies already-compressed chunks without recompressing them).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dataset/dataset.h"
+#include "dataset/h5.h"
+
+namespace d3p::dataset::internal {
+
+// One episode whose image frames are already zstd-compressed chunks.
+struct CompressedEpisode {
+  int64_t num_frames = 0;
+  std::vector<std::vector<std::vector<uint8_t>>> chunks;  // [camera][frame] -> zstd bytes
+  std::vector<float> qpos;                                // [T, Dq]
+  std::vector<float> action;                              // [T, Da]
+  std::vector<int64_t> timestamp_ns;                      // [T]
+  std::string source;
+  int8_t success = -1;
+};
+
+class WriterCore {
+ public:
+  // New file: the layout is created on the first episode (its cameras and dims fix the file's).
+  WriterCore(const std::string& path, const WriterOptions& options);
+  // Append: copies `path` to PATH.partial and continues it.
+  explicit WriterCore(const std::string& path);
+  ~WriterCore();  // removes PATH.partial unless Finish() succeeded
+
+  const WriterOptions& options() const { return options_; }
+  int64_t num_episodes() const { return static_cast<int64_t>(episodes_.size()); }
+
+  // Checks `e` against the file; throws std::invalid_argument naming the episode and field.
+  void CheckEpisode(const Episode& e) const;
+  // Compresses the frames of one camera of `e` on `threads` threads.
+  std::vector<std::vector<uint8_t>> CompressCamera(const CameraFrames& cam, int64_t frames) const;
+  // Sets the camera layout (names and sizes) if this is the first episode; else checks it.
+  void SetLayout(const std::vector<CameraInfo>& cameras, int qpos_dim, int action_dim,
+                 const std::string& where);
+  void AddCompressed(const CompressedEpisode& e);
+  void Finish();
+
+  const std::string& path() const { return path_; }
+
+ private:
+  void CreateLayout();
+  void ExtendAndWrite(const std::string& dset, const void* data, hid_t mem_type, int64_t rows,
+                      int64_t row_elems);
+
+  std::string path_;
+  std::string partial_;
+  WriterOptions options_;
+  Handle file_;
+  bool layout_ready_ = false;
+  bool finished_ = false;
+  std::vector<CameraInfo> cameras_;
+  int qpos_dim_ = 0;
+  int action_dim_ = 0;
+  int64_t num_frames_ = 0;
+  std::vector<EpisodeInfo> episodes_;
+  std::vector<float> all_qpos_;    // kept for the stats at Finish()
+  std::vector<float> all_action_;
+  std::string created_by_;
+};
+
+}  // namespace d3p::dataset::internal

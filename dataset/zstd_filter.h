@@ -1,0 +1,13 @@
+// Internal: the zstd HDF5 filter (id 32015, cd_values[0] = compression level), shared by the
+// in-process registration and the standalone plugin in build/hdf5-plugins/.
+#pragma once
+
+#include <hdf5.h>
+
+namespace d3p::dataset::internal {
+
+// The filter class: encodes with ZSTD_compress at cd_values[0] (default 3), decodes any zstd
+// frame (frames written by hdf5plugin and by h5py with compression=32015 included).
+const H5Z_class2_t* ZstdFilterClass();
+
+}  // namespace d3p::dataset::internal

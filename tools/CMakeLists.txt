@@ -1,0 +1,4 @@
+add_executable(d3p main.cc cli.cc synth.cc info.cc validate.cc stats.cc split.cc merge.cc
+               bench_loader.cc)
+target_include_directories(d3p PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(d3p PRIVATE d3p::dataset CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,0 +1,57 @@
+// The d3p command line: one file per subcommand, each binding flags to an Options struct and
+// calling one library function. Shared helpers for output live in cli.cc.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "dataset/dataset.h"
+
+namespace d3p::tools {
+
+// Thrown by a command to end with an exit status after it printed its own report.
+struct ExitStatus {
+  int code;
+};
+
+// Each subcommand registers itself on the root app.
+void AddSynthCommand(CLI::App& app);
+void AddInfoCommand(CLI::App& app);
+void AddValidateCommand(CLI::App& app);
+void AddStatsCommand(CLI::App& app);
+void AddSplitCommand(CLI::App& app);
+void AddMergeCommand(CLI::App& app);
+void AddBenchCommand(CLI::App& app);
+// `d3p bench` subcommands.
+void AddBenchLoaderCommand(CLI::App& bench);
+
+// A progress bar on stderr, shown only when stderr is a terminal and the work has run for more
+// than a second; silent in pipes and CI.
+class Progress {
+ public:
+  explicit Progress(std::string label);
+  ~Progress();  // ends the line if a bar was drawn
+  void Update(int64_t done, int64_t total);
+  dataset::ProgressFn Fn();
+
+ private:
+  std::string label_;
+  int64_t start_ns_;
+  bool drawn_ = false;
+  bool tty_;
+  int64_t last_draw_ns_ = 0;
+};
+
+// JSON of the dataset description, the `d3p info --json` document.
+nlohmann::json InfoJson(const dataset::DatasetInfo& info);
+nlohmann::json StatsJson(const dataset::Stats& s);
+// "1.2 MB"
+std::string HumanBytes(int64_t bytes);
+int64_t NowNs();
+
+}  // namespace d3p::tools

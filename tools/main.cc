@@ -1,0 +1,37 @@
+// d3p: from raw demonstrations to a deployable D3P policy. See README.md.
+#include <iostream>
+
+#include "tools/cli.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "d3p: robot demonstrations -> D3P dataset -> trained policy -> deployable bundle.\n"
+      "Run `d3p COMMAND --help` for a command's flags."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", d3p::dataset::Version());
+  d3p::tools::AddSynthCommand(app);
+  d3p::tools::AddInfoCommand(app);
+  d3p::tools::AddValidateCommand(app);
+  d3p::tools::AddStatsCommand(app);
+  d3p::tools::AddSplitCommand(app);
+  d3p::tools::AddMergeCommand(app);
+  d3p::tools::AddBenchCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "error: " << e.what() << " (run with --help for usage)\n";
+    return 1;
+  } catch (const d3p::tools::ExitStatus& e) {
+    return e.code;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
