@@ -36,6 +36,7 @@ include(cmake/d3p_module.cmake)
 
 # ---- modules, in dependency order ----
 add_subdirectory(dataset)
+add_subdirectory(ingest)
 add_subdirectory(tools)
 if(D3P_BUILD_TESTS)
   add_subdirectory(tests)

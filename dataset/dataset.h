@@ -88,6 +88,8 @@ class Writer {
   // Adds one episode. Throws std::invalid_argument naming the episode and field when shapes
   // disagree with the file (cameras, dims), timestamps do not increase, or values are not finite.
   void Add(const Episode& episode);
+  // Replaces the provenance JSON written at Finish() (e.g. once every input is hashed).
+  void set_provenance_json(const std::string& json);
   // Number of episodes in the file so far (existing + added).
   int64_t num_episodes() const;
   // Computes the window index and stats, writes meta, fsyncs, renames. Throws on I/O errors.

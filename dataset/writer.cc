@@ -367,6 +367,10 @@ void Writer::Add(const Episode& episode) {
   core.AddCompressed(ce);
 }
 
+void Writer::set_provenance_json(const std::string& json) {
+  impl_->core->set_provenance_json(json);
+}
+
 int64_t Writer::num_episodes() const { return impl_->core->num_episodes(); }
 
 void Writer::Finish() { impl_->core->Finish(); }

@@ -31,6 +31,7 @@ class WriterCore {
   ~WriterCore();  // removes PATH.partial unless Finish() succeeded
 
   const WriterOptions& options() const { return options_; }
+  void set_provenance_json(const std::string& json) { options_.provenance_json = json; }
   int64_t num_episodes() const { return static_cast<int64_t>(episodes_.size()); }
 
   // Checks `e` against the file; throws std::invalid_argument naming the episode and field.

@@ -1,4 +1,5 @@
 add_executable(d3p main.cc cli.cc synth.cc info.cc validate.cc stats.cc split.cc merge.cc
-               bench_loader.cc)
+               bench_loader.cc
+               ingest.cc)
 target_include_directories(d3p PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(d3p PRIVATE d3p::dataset CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(d3p PRIVATE d3p::dataset d3p::ingest CLI11::CLI11 nlohmann_json::nlohmann_json)

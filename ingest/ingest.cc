@@ -1,0 +1,293 @@
+// The ingest driver: open inputs, list episodes, decode them on `jobs` threads, write them in
+// input order, and record provenance.
+#include "ingest/ingest.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <filesystem>
+#include <future>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+#include "ingest/source.h"
+
+namespace d3p::ingest {
+namespace {
+
+using internal::EpisodeRef;
+using internal::Source;
+using nlohmann::json;
+
+const char* ActionName(ActionSource a) {
+  switch (a) {
+    case ActionSource::kObservedState: return "observed_state";
+    case ActionSource::kNextState: return "next_state";
+    case ActionSource::kCommandTopic: return "command";
+  }
+  return "?";
+}
+
+json OptionsJson(const IngestOptions& o) {
+  json cams = json::array();
+  for (const auto& [name, src] : o.mapping.cameras) cams.push_back({{"name", name}, {"source", src}});
+  return {{"format", o.format},
+          {"cameras", cams},
+          {"joints", o.mapping.joints},
+          {"joint_names", o.mapping.joint_names},
+          {"gripper_joints", o.mapping.gripper_joints},
+          {"gripper", o.mapping.gripper},
+          {"action", ActionName(o.mapping.action)},
+          {"action_topic", o.mapping.action_topic},
+          {"episode_topic", o.mapping.episode_topic},
+          {"rate_hz", o.rate_hz},
+          {"tolerance_s", o.tolerance_s},
+          {"use_header_stamps", o.use_header_stamps},
+          {"image_size", o.image_size},
+          {"horizon", o.writer.horizon},
+          {"chunk", o.writer.chunk},
+          {"pad_mode", dataset::PadModeName(o.writer.pad_mode)},
+          {"zstd_level", o.writer.zstd_level},
+          {"shard", {o.shard_index, o.shard_count}},
+          {"depth", o.depth}};
+}
+
+// Size and SHA-256 of a file, or of every file under a folder (sorted relative paths).
+json InputFingerprint(const std::string& path) {
+  namespace fs = std::filesystem;
+  json j = {{"path", path}};
+  if (fs::is_directory(path)) {
+    std::vector<std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(path))
+      if (e.is_regular_file()) files.push_back(fs::relative(e.path(), path).string());
+    std::sort(files.begin(), files.end());
+    std::string listing;
+    int64_t bytes = 0;
+    for (const std::string& f : files) {
+      std::string full = (fs::path(path) / f).string();
+      bytes += static_cast<int64_t>(fs::file_size(full));
+      listing += f + " " + internal::Sha256File(full) + "\n";
+    }
+    j["bytes"] = bytes;
+    j["files"] = files.size();
+    j["sha256"] = internal::Sha256Hex(listing.data(), listing.size());
+  } else {
+    j["bytes"] = static_cast<int64_t>(fs::file_size(path));
+    j["sha256"] = internal::Sha256File(path);
+  }
+  return j;
+}
+
+struct Work {
+  Source* source;
+  EpisodeRef ref;
+};
+
+struct Done {
+  bool ok = false;
+  dataset::Episode episode;
+  EpisodeReport report;
+  std::vector<Issue> issues;
+  std::string error;
+};
+
+}  // namespace
+
+std::vector<std::string> FormatNames() {
+  std::vector<std::string> names;
+  for (const auto& f : internal::Formats()) names.push_back(f.name);
+  return names;
+}
+
+std::string DetectFormat(const std::string& path) {
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) throw std::invalid_argument(path + ": no such file or folder");
+  for (const auto& f : internal::Formats())
+    if (f.detect(path)) return f.name;
+  std::string names;
+  for (const auto& n : FormatNames()) names += (names.empty() ? "" : ", ") + n;
+  throw std::invalid_argument(path + ": not a recognised input (looked for: " + names +
+                              "); force one with --format");
+}
+
+IngestReport Ingest(const IngestOptions& o) {
+  if (o.inputs.empty()) throw std::invalid_argument("ingest: no inputs given");
+  if (o.output.empty()) throw std::invalid_argument("ingest: no output file given (-o)");
+  if (o.jobs < 1) throw std::invalid_argument("ingest: --jobs must be >= 1");
+  if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
+    throw std::invalid_argument("ingest: --shard I/N needs 0 <= I < N");
+  if (!(o.rate_hz > 0)) throw std::invalid_argument("ingest: --rate must be > 0");
+  if (o.image_size < 0) throw std::invalid_argument("ingest: --image-size must be >= 0");
+
+  IngestReport report;
+  std::vector<std::unique_ptr<Source>> sources;
+  std::vector<std::string> formats;
+  std::vector<Work> work;
+  std::vector<std::future<json>> fingerprints;
+  for (const std::string& input : o.inputs) {
+    try {
+      std::string format = o.format == "auto" ? DetectFormat(input) : o.format;
+      const internal::Format* fmt = nullptr;
+      for (const auto& f : internal::Formats())
+        if (f.name == format) fmt = &f;
+      if (!fmt) {
+        std::string names;
+        for (const auto& n : FormatNames()) names += (names.empty() ? "" : ", ") + n;
+        throw std::invalid_argument("format '" + format + "' is not one of auto, " + names);
+      }
+      std::unique_ptr<Source> src = fmt->open(input, o);
+      for (EpisodeRef& ref : src->List()) work.push_back({src.get(), std::move(ref)});
+      sources.push_back(std::move(src));
+      formats.push_back(format);
+      fingerprints.push_back(std::async(std::launch::async, InputFingerprint, input));
+    } catch (const std::exception& e) {
+      std::string msg = e.what();
+      if (msg.rfind(input, 0) != 0) msg = input + ": " + msg;
+      if (o.strict || o.inputs.size() == 1) throw std::runtime_error(msg);
+      report.issues.push_back({input, "", "skipped: " + msg});
+    }
+  }
+  if (o.shard_count > 1) {
+    std::vector<Work> mine;
+    for (size_t i = 0; i < work.size(); ++i)
+      if (static_cast<int>(i % o.shard_count) == o.shard_index) mine.push_back(work[i]);
+    work.swap(mine);
+  }
+  if (work.empty()) throw std::runtime_error(o.output + ": no episodes to ingest");
+
+  double fps = sources.front()->fps() > 0 ? sources.front()->fps() : o.rate_hz;
+  for (const auto& s : sources) {
+    double f = s->fps() > 0 ? s->fps() : o.rate_hz;
+    if (std::abs(f - fps) > 1e-9)
+      throw std::invalid_argument("inputs have different control rates (" + std::to_string(fps) +
+                                  " and " + std::to_string(f) + " Hz); ingest them separately");
+  }
+  dataset::WriterOptions wo = o.writer;
+  wo.fps = fps;
+  wo.joint_names = o.mapping.joint_names;
+  if (wo.joint_names.empty()) wo.joint_names = sources.front()->joint_names();
+  dataset::Writer writer = dataset::Writer::Create(o.output, wo);
+
+  // Decode on `jobs` threads, at most 2*jobs episodes ahead of the writer; write in order.
+  const size_t n = work.size();
+  std::vector<std::optional<Done>> done(n);
+  std::mutex mu;
+  std::condition_variable cv;
+  size_t next = 0, written = 0;
+  bool stop = false;
+  auto worker = [&] {
+    for (;;) {
+      size_t i;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return stop || next >= n || next < written + 2 * o.jobs; });
+        if (stop || next >= n) return;
+        i = next++;
+      }
+      Done d;
+      d.report.input = work[i].ref.input;
+      d.report.source = work[i].ref.label;
+      try {
+        d.episode = work[i].source->Read(work[i].ref, &d.report, &d.issues);
+        if (d.episode.source.empty()) d.episode.source = work[i].ref.label;
+        d.report.frames = d.episode.num_frames;
+        d.ok = true;
+      } catch (const std::exception& e) {
+        d.error = e.what();
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      done[i] = std::move(d);
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::min<int>(o.jobs, static_cast<int>(n)); ++k) pool.emplace_back(worker);
+  json episodes = json::array();
+  try {
+    for (size_t i = 0; i < n; ++i) {
+      Done d;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return done[i].has_value(); });
+        d = std::move(*done[i]);
+        done[i].reset();
+        written = i + 1;
+        cv.notify_all();
+      }
+      report.issues.insert(report.issues.end(), d.issues.begin(), d.issues.end());
+      bool ok = d.ok;
+      if (ok) {
+        try {
+          writer.Add(d.episode);
+        } catch (const std::invalid_argument& e) {
+          ok = false;
+          d.error = e.what();
+        }
+      }
+      if (!ok) {
+        std::string msg = d.error;
+        if (msg.rfind(work[i].ref.input, 0) != 0) msg = work[i].ref.label + ": " + msg;
+        if (o.strict) throw std::runtime_error(msg);
+        report.issues.push_back({work[i].ref.input, "", "episode skipped: " + msg});
+        ++report.skipped;
+      } else {
+        episodes.push_back({{"input", work[i].ref.input}, {"key", work[i].ref.key},
+                            {"frames", d.episode.num_frames}});
+        report.episodes.push_back(std::move(d.report));
+      }
+      if (o.progress) o.progress(static_cast<int64_t>(i + 1), static_cast<int64_t>(n));
+    }
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      stop = true;
+      cv.notify_all();
+    }
+    for (auto& t : pool) t.join();
+    throw;
+  }
+  for (auto& t : pool) t.join();
+  if (report.episodes.empty())
+    throw std::runtime_error(o.output + ": every episode was skipped; first problem: " +
+                             (report.issues.empty() ? "?" : report.issues.front().message));
+  json inputs = json::array();
+  for (size_t i = 0; i < fingerprints.size(); ++i) {
+    json fp = fingerprints[i].get();
+    fp["format"] = formats[i];
+    inputs.push_back(fp);
+  }
+  json skipped = json::array();
+  for (const Issue& is : report.issues)
+    if (is.message.rfind("episode skipped", 0) == 0 || is.message.rfind("skipped", 0) == 0)
+      skipped.push_back(is.message);
+  json prov = {{"tool", "d3p ingest"},   {"version", dataset::Version()},
+               {"inputs", inputs},       {"episodes", episodes},
+               {"skipped", skipped},     {"options", OptionsJson(o)}};
+  writer.set_provenance_json(prov.dump());
+  writer.Finish();
+  return report;
+}
+
+std::string ReportJson(const IngestReport& r) {
+  json eps = json::array();
+  for (const EpisodeReport& e : r.episodes) {
+    json streams = json::array();
+    for (const StreamReport& s : e.streams)
+      streams.push_back({{"stream", s.stream}, {"messages", s.messages}, {"rate_hz", s.rate_hz},
+                         {"dropped_ticks", s.dropped_ticks}, {"mean_skew_s", s.mean_skew_s},
+                         {"max_skew_s", s.max_skew_s}});
+    eps.push_back({{"input", e.input}, {"source", e.source}, {"frames", e.frames},
+                   {"streams", streams}});
+  }
+  json issues = json::array();
+  for (const Issue& i : r.issues)
+    issues.push_back({{"input", i.input}, {"where", i.where}, {"message", i.message}});
+  return json{{"episodes", eps}, {"issues", issues}, {"skipped", r.skipped}}.dump(2);
+}
+
+}  // namespace d3p::ingest

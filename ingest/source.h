@@ -1,0 +1,56 @@
+// Internal: the reader interface every input format implements, and the format registry.
+// A reader is one file (or one small folder) per format; it registers one Format entry in
+// formats.cc. The driver (ingest.cc) opens inputs, lists their episodes, reads them on `jobs`
+// threads and writes them in input order.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ingest/ingest.h"
+
+namespace d3p::ingest::internal {
+
+// One episode inside an input.
+struct EpisodeRef {
+  std::string input;  // the path given by the user
+  std::string key;    // reader-specific: "demo_3", "variation0/episodes/episode2", "" = whole
+  std::string label;  // the dataset's episode source string, e.g. "bag.mcap" or "f.hdf5#demo_3"
+};
+
+class Source {
+ public:
+  virtual ~Source() = default;
+  // The episodes of this input, in order. Throws std::runtime_error naming the input when it
+  // cannot be read at all.
+  virtual std::vector<EpisodeRef> List() = 0;
+  // Decodes one episode. Called from several threads at once with distinct refs, so it must
+  // not share mutable state without a lock. Recoverable defects go to `issues` (and the
+  // per-stream figures to `report`); a bad episode throws std::runtime_error naming the input,
+  // the stream and the problem (the driver skips it, or fails under --strict).
+  virtual dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report,
+                                std::vector<Issue>* issues) = 0;
+  // Control rate of the episodes, Hz; 0 = the options' rate_hz (recordings resample onto it).
+  virtual double fps() const { return 0; }
+  // Names of the qpos dimensions, if the format knows them (else empty).
+  virtual std::vector<std::string> joint_names() const { return {}; }
+};
+
+struct Format {
+  std::string name;
+  // Cheap check (magic bytes, folder layout) that `path` is this format.
+  std::function<bool(const std::string& path)> detect;
+  std::function<std::unique_ptr<Source>(const std::string& path, const IngestOptions& options)>
+      open;
+};
+
+// Every format, in detection order (formats.cc).
+const std::vector<Format>& Formats();
+
+// SHA-256 of a file as 64 hex digits (for provenance); throws naming the path on I/O errors.
+std::string Sha256File(const std::string& path);
+std::string Sha256Hex(const void* data, size_t size);
+
+}  // namespace d3p::ingest::internal
