@@ -1,2 +1,3 @@
 include(GoogleTest)
 add_subdirectory(dataset)
+add_subdirectory(tools)

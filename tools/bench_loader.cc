@@ -48,7 +48,7 @@ void AddBenchLoaderCommand(CLI::App& bench) {
   CLI::App* cmd = bench.add_subcommand(
       "loader", "Random windows/s and MB/s of the window reader with N threads, and in the same "
                 "run the bare bound (raw chunk read + zstd decompress of the same frames, no "
-                "window assembly). Median of --repeats runs.");
+                "window assembly) and the HDF5 raw chunk reads alone. Median of --repeats runs.");
   cmd->add_option("FILE", o->file, "d3p dataset")->required();
   cmd->add_option("--threads", o->threads, "reader threads")->default_val(1)->check(CLI::Range(1, 256));
   cmd->add_option("--windows", o->windows, "random windows per run")->default_val(2000);
@@ -74,7 +74,7 @@ void AddBenchLoaderCommand(CLI::App& bench) {
     const int cams = static_cast<int>(info.cameras.size());
     std::vector<dataset::Window> win(o->threads);
     std::vector<std::vector<uint8_t>> buf(o->threads);
-    std::vector<double> t_reader, t_bound;
+    std::vector<double> t_reader, t_bound, t_raw;
     for (int r = 0; r < std::max(1, o->repeats); ++r) {
       t_reader.push_back(RunThreads(o->threads, o->windows, [&](int k, int64_t i) {
         reader.Read(ids[i], &win[k]);
@@ -86,13 +86,20 @@ void AddBenchLoaderCommand(CLI::App& bench) {
           reader.ReadImage(c, f + reader.horizon(), &buf[k]);
         }
       }));
+      t_raw.push_back(RunThreads(o->threads, o->windows, [&](int k, int64_t i) {
+        int64_t f = reader.windows()[ids[i]];
+        for (int c = 0; c < cams; ++c) {
+          reader.ReadRawChunk(c, f, &buf[k]);
+          reader.ReadRawChunk(c, f + reader.horizon(), &buf[k]);
+        }
+      }));
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
-    Result a{median(t_reader)}, b{median(t_bound)};
-    for (Result* x : {&a, &b}) {
+    Result a{median(t_reader)}, b{median(t_bound)}, c{median(t_raw)};
+    for (Result* x : {&a, &b, &c}) {
       x->per_s = o->windows / x->seconds;
       x->mb_per_s = x->per_s * mb_per_window;
     }
@@ -105,7 +112,8 @@ void AddBenchLoaderCommand(CLI::App& bench) {
                                   {"mb_per_s", a.mb_per_s},
                                   {"bound_windows_per_s", b.per_s},
                                   {"bound_mb_per_s", b.mb_per_s},
-                                  {"ratio_to_bound", a.per_s / b.per_s}}
+                                  {"ratio_to_bound", a.per_s / b.per_s},
+                                  {"raw_read_windows_per_s", c.per_s}}
                        .dump(2)
                 << "\n";
     } else {
@@ -114,6 +122,7 @@ void AddBenchLoaderCommand(CLI::App& bench) {
                   o->repeats);
       std::printf("  reader                 %10.0f windows/s  %8.1f MB/s\n", a.per_s, a.mb_per_s);
       std::printf("  read+decompress bound  %10.0f windows/s  %8.1f MB/s\n", b.per_s, b.mb_per_s);
+      std::printf("  HDF5 raw chunk reads   %10.0f windows/s  (no decompression)\n", c.per_s);
       std::printf("  reader / bound         %10.2f\n", a.per_s / b.per_s);
     }
   });

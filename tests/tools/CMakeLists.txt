@@ -10,3 +10,5 @@ add_test(NAME golden_info
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_test.sh $<TARGET_FILE:d3p> ${CMAKE_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden_info PROPERTIES LABELS tools)
+add_executable(pattern_writer pattern_writer.cc)
+target_link_libraries(pattern_writer PRIVATE d3p::dataset)
