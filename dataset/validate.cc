@@ -195,12 +195,29 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
       int64_t bad = 0;
       std::string first;
       int64_t frames = std::min<int64_t>(n, static_cast<int64_t>(Shape(d)[0]));
+      // d3p writes one zstd chunk per frame; any other layout is read through HDF5.
+      bool per_frame = false;
+      {
+        Handle dcpl(H5Dget_create_plist(d));
+        hsize_t chunk[4] = {0, 0, 0, 0};
+        per_frame = H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 4, chunk) == 4 &&
+                    chunk[0] == 1 && chunk[1] == hsize_t(cam.height) &&
+                    chunk[2] == hsize_t(cam.width) && chunk[3] == 3 &&
+                    H5Pget_nfilters(dcpl) <= 1;
+      }
       for (int64_t i = 0; i < frames; ++i) {
         hsize_t offset[4] = {hsize_t(i), 0, 0, 0};
         hsize_t size = 0;
         uint32_t mask = 0;
         std::string err;
-        if (H5Dget_chunk_storage_size(d, offset, &size) < 0 || size == 0) {
+        if (!per_frame) {
+          Handle fspace(H5Dget_space(d));
+          hsize_t count[4] = {1, hsize_t(cam.height), hsize_t(cam.width), 3};
+          H5Sselect_hyperslab(fspace, H5S_SELECT_SET, offset, nullptr, count, nullptr);
+          Handle mspace(H5Screate_simple(4, count, nullptr));
+          if (H5Dread(d, H5T_NATIVE_UINT8, mspace, fspace, H5P_DEFAULT, pix.data()) < 0)
+            err = "unreadable (truncated or corrupt)";
+        } else if (H5Dget_chunk_storage_size(d, offset, &size) < 0 || size == 0) {
           err = "chunk missing";
         } else {
           raw.resize(size);

@@ -69,7 +69,7 @@ with h5py.File(other, "w") as f:
     f.attrs["fps"] = 15.0
     f.attrs["action_kind"] = "joint_position"
     f.attrs["created_by"] = "h5py"
-    f.create_dataset("frames/images/top", data=imgs, chunks=(1, 8, 6, 3), compression=32015, compression_opts=(5,))
+    f.create_dataset("frames/images/top", data=imgs, chunks=(3, 8, 6, 3), compression=32015, compression_opts=(5,))
     f.create_dataset("frames/qpos", data=q)
     f.create_dataset("frames/action", data=a)
     f.create_dataset("frames/timestamp_ns", data=np.arange(9, dtype=np.int64) * 1000)
@@ -94,4 +94,14 @@ assert r.returncode == 0, r.stdout + r.stderr
 info = json.loads(subprocess.run([d3p, "info", other, "--json"], check=True, capture_output=True, text=True).stdout)
 assert info["windows"] == 7 and info["cameras"] == [{"name": "top", "height": 8, "width": 6}], info
 assert info["pad_mode"] == "repeat_last" and info["qpos_dim"] == 4
-print("h5py judge: 2 passed, 0 failed")
+# Its images are chunked 3 frames at a time: d3p reads them through HDF5 (not its per-frame
+# fast path); merge re-chunks them one zstd chunk per frame, and h5py sees the same pixels.
+merged = os.path.join(work, "merged.h5")
+subprocess.run([d3p, "merge", other, other, "-o", merged], check=True, capture_output=True)
+with h5py.File(merged, "r") as f:
+    ds = f["frames/images/top"]
+    assert ds.chunks == (1, 8, 6, 3), ds.chunks
+    assert np.array_equal(ds[:9], imgs) and np.array_equal(ds[9:], imgs)
+    assert np.array_equal(f["frames/qpos"][:9], q)
+    assert list(f["episodes/length"][:]) == [4, 5, 4, 5]
+print("h5py judge: 3 passed, 0 failed")
