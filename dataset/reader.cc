@@ -180,7 +180,10 @@ void Reader::ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) con
       std::memcpy(out->data(), raw.data(), bytes);
       return;
     }
-    size_t n = ZSTD_decompress(out->data(), bytes, raw.data(), raw.size());
+    // One decompression context per thread: ZSTD_decompress would build one per call.
+    thread_local std::unique_ptr<ZSTD_DCtx, size_t (*)(ZSTD_DCtx*)> dctx(ZSTD_createDCtx(),
+                                                                         ZSTD_freeDCtx);
+    size_t n = ZSTD_decompressDCtx(dctx.get(), out->data(), bytes, raw.data(), raw.size());
     if (ZSTD_isError(n) || n != bytes)
       Fail(m.path, internal::kImages + cam.name,
            "frame " + std::to_string(frame) + ": corrupt zstd chunk (" +
