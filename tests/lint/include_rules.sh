@@ -23,10 +23,12 @@ for h in dataset/dataset.h ingest/ingest.h augment/augment.h train/train.h expor
         | grep -vE '#\s*include\s*"(dataset/dataset|ingest/ingest|augment/augment|train/train|export/export|tools/sim/sim)\.h"' || true)
   if [ -n "$bad" ]; then echo "$h includes more than the standard library and d3p public headers:"; echo "$bad"; fail=1; fi
 done
-# A module's internal headers are not included from other modules.
+# A module's internal headers are not included from other modules (one sanctioned exception:
+# export/ builds on the trainer's torch model types in train/model.h).
 for m in dataset ingest augment train export; do
   hits=$(grep -rnE "#\s*include\s*\"$m/[a-z_0-9/]+\.h\"" --include='*.h' --include='*.cc' \
-         dataset ingest augment train export tools 2>/dev/null | grep -vE "^$m/" | grep -vE "\"$m/$m\.h\"" || true)
+         dataset ingest augment train export tools 2>/dev/null | grep -vE "^$m/" | grep -vE "\"$m/$m\.h\"" \
+         | grep -vE '^export/[^:]+:[0-9]+:\s*#\s*include\s*"train/model\.h"' || true)
   if [ -n "$hits" ]; then echo "internal headers of $m/ included from elsewhere:"; echo "$hits"; fail=1; fi
 done
 if [ $fail -eq 0 ]; then echo "include rules: 1 passed, 0 failed"; else echo "include rules: 0 passed, 1 failed"; fi
