@@ -75,14 +75,17 @@ Draw MakeDraw(const AugmentOptions& options, int64_t sample_index, int view = 0,
               int64_t batch_index = 0);
 
 // Pixels cropped (> 0) or padded (< 0) on each side of an axis of `side` pixels:
-// sign(-p) * round_half_even(side * |p|), as imgaug's CropAndPad(percent=p).
+// sign(-p) * round_half_even(side * |p|), as imgaug's CropAndPad(percent=p); a crop keeps at
+// least one pixel (only matters for images a few pixels wide).
 int CropPadPixels(double crop_pad, int side);
 
 // The composed geometry of a draw on an H x W image as a 2x3 row-major affine map
 // [a b c; d e f] taking INPUT pixel coordinates (x right, y down, pixel centres at integers) to
 // OUTPUT coordinates: x' = a x + b y + c, y' = d x + e y + f. Use it to move keypoints.
 std::array<double, 6> InputToOutput(const Draw& draw, int height, int width);
-// Its inverse: OUTPUT -> INPUT coordinates (what the warp samples).
+// Its inverse: OUTPUT -> INPUT coordinates (where the warp samples, bilinearly, once). Borders
+// follow the step-by-step pipeline: a crop discards what lies outside its window (it is not
+// brought back by the rotation), padding and the rotation's fill are zeros.
 std::array<double, 6> OutputToInput(const Draw& draw, int height, int width);
 
 // Which image of a sample an application is for; selects the independent noise stream.
@@ -126,7 +129,7 @@ struct PreviewWindow {
   std::vector<std::vector<uint8_t>> ahead; // [V][H * W * 3]
 };
 // A grid: one row per window; per view four tiles: I_t, I_t+h, T_r(I_t), T_r(I_t+h), with a
-// gap of `gap_px` black pixels between tiles (and a wider one between views). The draw of row
+// gap of `gap_px` gray pixels between tiles (and a wider one between views). The draw of row
 // i is MakeDraw(options, windows[i].sample_index, view, batch_index = 0): the grid is one
 // batch, so kPerBatch shows one draw on every row. Throws
 // std::invalid_argument when windows differ in views or sizes, or hold no images.
