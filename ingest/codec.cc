@@ -1,0 +1,122 @@
+// Chunk decompression and CRC32.
+#include "ingest/codec.h"
+
+#include <bzlib.h>
+#include <lz4frame.h>
+#include <zstd.h>
+
+#include <array>
+#include <stdexcept>
+
+namespace d3p::ingest::internal {
+namespace {
+
+void CheckExpected(const std::string& codec, uint64_t expected) {
+  if (expected > kMaxChunkBytes)
+    throw std::runtime_error(codec + ": declared uncompressed size " + std::to_string(expected) +
+                             " exceeds the limit of " + std::to_string(kMaxChunkBytes) + " bytes");
+}
+
+void Zstd(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_t>* out) {
+  out->resize(expected);
+  size_t r = ZSTD_decompress(out->data(), expected, data, size);
+  if (ZSTD_isError(r))
+    throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(r));
+  if (r != expected)
+    throw std::runtime_error("zstd: decompressed " + std::to_string(r) + " bytes, expected " +
+                             std::to_string(expected));
+}
+
+void Lz4Frame(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_t>* out) {
+  LZ4F_dctx* ctx = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
+    throw std::runtime_error("lz4: cannot create a decompression context");
+  struct Free {
+    LZ4F_dctx* c;
+    ~Free() { LZ4F_freeDecompressionContext(c); }
+  } guard{ctx};
+  out->resize(expected);
+  size_t in_pos = 0, out_pos = 0;
+  for (;;) {
+    size_t in_n = size - in_pos, out_n = expected - out_pos;
+    size_t r = LZ4F_decompress(ctx, out->data() + out_pos, &out_n, data + in_pos, &in_n, nullptr);
+    if (LZ4F_isError(r)) throw std::runtime_error(std::string("lz4: ") + LZ4F_getErrorName(r));
+    in_pos += in_n;
+    out_pos += out_n;
+    if (r == 0) break;  // frame complete
+    if (in_n == 0 && out_n == 0) {
+      if (in_pos >= size) throw std::runtime_error("lz4: frame is truncated");
+      throw std::runtime_error("lz4: output exceeds the declared size " + std::to_string(expected));
+    }
+  }
+  if (out_pos != expected)
+    throw std::runtime_error("lz4: decompressed " + std::to_string(out_pos) +
+                             " bytes, expected " + std::to_string(expected));
+}
+
+void Bz2(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_t>* out) {
+  out->resize(expected);
+  if (size > 0xffffffffu || expected > 0xffffffffu)
+    throw std::runtime_error("bz2: chunk larger than 4 GiB");
+  unsigned int out_n = static_cast<unsigned int>(expected);
+  int r = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out->data()), &out_n,
+                                     const_cast<char*>(reinterpret_cast<const char*>(data)),
+                                     static_cast<unsigned int>(size), 0, 0);
+  if (r == BZ_OUTBUFF_FULL)
+    throw std::runtime_error("bz2: output exceeds the declared size " + std::to_string(expected));
+  if (r != BZ_OK) throw std::runtime_error("bz2: corrupt data (error " + std::to_string(r) + ")");
+  if (out_n != expected)
+    throw std::runtime_error("bz2: decompressed " + std::to_string(out_n) + " bytes, expected " +
+                             std::to_string(expected));
+}
+
+std::array<std::array<uint32_t, 256>, 8> MakeCrcTables() {
+  std::array<std::array<uint32_t, 256>, 8> t{};
+  for (uint32_t i = 0; i < 256; ++i) {
+    uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    t[0][i] = c;
+  }
+  for (uint32_t i = 0; i < 256; ++i)
+    for (int s = 1; s < 8; ++s) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xff];
+  return t;
+}
+
+}  // namespace
+
+void Decompress(const std::string& codec, const uint8_t* data, size_t size, uint64_t expected,
+                std::vector<uint8_t>* out) {
+  CheckExpected(codec, expected);
+  if (codec == "zstd") return Zstd(data, size, expected, out);
+  if (codec == "lz4") return Lz4Frame(data, size, expected, out);
+  if (codec == "bz2") return Bz2(data, size, expected, out);
+  throw std::runtime_error("unsupported compression '" + codec + "' (supported: zstd, lz4, bz2)");
+}
+
+std::vector<uint8_t> ZstdDecompressFrame(const uint8_t* data, size_t size) {
+  unsigned long long n = ZSTD_getFrameContentSize(data, size);
+  if (n == ZSTD_CONTENTSIZE_ERROR) throw std::runtime_error("zstd: not a zstd frame");
+  if (n == ZSTD_CONTENTSIZE_UNKNOWN)
+    throw std::runtime_error("zstd: frame does not record its content size");
+  CheckExpected("zstd", n);
+  std::vector<uint8_t> out;
+  Zstd(data, size, n, &out);
+  return out;
+}
+
+uint32_t Crc32(const uint8_t* p, size_t n, uint32_t crc) {
+  static const auto t = MakeCrcTables();
+  crc = ~crc;
+  while (n >= 8) {
+    uint32_t a = crc ^ (static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+                        (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24));
+    crc = t[7][a & 0xff] ^ t[6][(a >> 8) & 0xff] ^ t[5][(a >> 16) & 0xff] ^ t[4][a >> 24] ^
+          t[3][p[4]] ^ t[2][p[5]] ^ t[1][p[6]] ^ t[0][p[7]];
+    p += 8;
+    n -= 8;
+  }
+  while (n--) crc = t[0][(crc ^ *p++) & 0xff] ^ (crc >> 8);
+  return ~crc;
+}
+
+}  // namespace d3p::ingest::internal

@@ -1,0 +1,193 @@
+// Image conversion and decoding (method in image.h).
+#include "ingest/image.h"
+
+#include <algorithm>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace d3p::ingest::internal {
+namespace {
+
+constexpr uint32_t kMaxSide = 1 << 15;
+
+struct Layout {
+  int cv_type;    // OpenCV element type of the source
+  int bytes_pp;   // bytes per pixel
+  int to_rgb;     // cvtColor code to RGB, or -1 = already RGB, -2 = gray replicate
+};
+
+Layout LayoutOf(const std::string& e) {
+  if (e == "rgb8") return {CV_8UC3, 3, -1};
+  if (e == "bgr8" || e == "8UC3") return {CV_8UC3, 3, cv::COLOR_BGR2RGB};
+  if (e == "rgba8") return {CV_8UC4, 4, cv::COLOR_RGBA2RGB};
+  if (e == "bgra8" || e == "8UC4") return {CV_8UC4, 4, cv::COLOR_BGRA2RGB};
+  if (e == "mono8" || e == "8UC1") return {CV_8UC1, 1, cv::COLOR_GRAY2RGB};
+  if (e == "mono16" || e == "16UC1") return {CV_16UC1, 2, cv::COLOR_GRAY2RGB};
+  if (e == "rgb16" || e == "16UC3") return {CV_16UC3, 6, -1};
+  if (e == "bgr16") return {CV_16UC3, 6, cv::COLOR_BGR2RGB};
+  if (e == "rgba16") return {CV_16UC4, 8, cv::COLOR_RGBA2RGB};
+  if (e == "bgra16" || e == "16UC4") return {CV_16UC4, 8, cv::COLOR_BGRA2RGB};
+  // OpenCV names Bayer patterns by the second row; ROS by the first.
+  if (e == "bayer_rggb8") return {CV_8UC1, 1, cv::COLOR_BayerBG2RGB};
+  if (e == "bayer_bggr8") return {CV_8UC1, 1, cv::COLOR_BayerRG2RGB};
+  if (e == "bayer_gbrg8") return {CV_8UC1, 1, cv::COLOR_BayerGR2RGB};
+  if (e == "bayer_grbg8") return {CV_8UC1, 1, cv::COLOR_BayerGB2RGB};
+  if (e == "uyvy" || e == "yuv422") return {CV_8UC2, 2, cv::COLOR_YUV2RGB_UYVY};
+  if (e == "yuyv" || e == "yuv422_yuy2") return {CV_8UC2, 2, cv::COLOR_YUV2RGB_YUYV};
+  throw std::runtime_error(
+      "image encoding '" + e +
+      "' is not supported (rgb8, bgr8, rgba8, bgra8, mono8, mono16, 8UC1/3/4, 16UC1/3/4, "
+      "rgb16, bgr16, rgba16, bgra16, bayer_*8, uyvy, yuyv)");
+}
+
+RgbImage Finish(const cv::Mat& rgb, const ImageTarget& t) {
+  cv::Mat src = rgb;
+  if (t.center_crop && src.cols != src.rows) {
+    int s = std::min(src.cols, src.rows);
+    src = src(cv::Rect((src.cols - s) / 2, (src.rows - s) / 2, s, s));
+  }
+  RgbImage out;
+  if (t.size == 0) {
+    out.height = src.rows;
+    out.width = src.cols;
+  } else {
+    out.height = out.width = t.size;
+  }
+  out.pixels.resize(static_cast<size_t>(out.height) * out.width * 3);
+  cv::Mat dst(out.height, out.width, CV_8UC3, out.pixels.data());
+  if (src.rows == out.height && src.cols == out.width) {
+    src.copyTo(dst);
+  } else {
+    bool shrink = src.cols >= out.width && src.rows >= out.height;
+    cv::resize(src, dst, dst.size(), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  return out;
+}
+
+}  // namespace
+
+void ValidateImage(const ImageMsg& m) {
+  Layout l = LayoutOf(m.encoding);
+  if (m.width == 0 || m.height == 0 || m.width > kMaxSide || m.height > kMaxSide)
+    throw std::runtime_error("image size " + std::to_string(m.width) + "x" +
+                             std::to_string(m.height) + " is empty or too large");
+  uint64_t row = uint64_t{m.width} * l.bytes_pp;
+  if (m.step < row)
+    throw std::runtime_error("image step " + std::to_string(m.step) + " is shorter than a " +
+                             m.encoding + " row of " + std::to_string(row) + " bytes");
+  uint64_t need = uint64_t{m.step} * m.height;
+  if (m.size < need)
+    throw std::runtime_error("image data has " + std::to_string(m.size) + " bytes, less than step x height = " +
+                             std::to_string(need));
+}
+
+RgbImage ConvertImage(const ImageMsg& m, const ImageTarget& t) {
+  ValidateImage(m);
+  Layout l = LayoutOf(m.encoding);
+  cv::Mat src(static_cast<int>(m.height), static_cast<int>(m.width), l.cv_type,
+              const_cast<uint8_t*>(m.data), m.step);
+  cv::Mat work = src;
+  if (CV_MAT_DEPTH(l.cv_type) == CV_16U) {
+    bool host_big = false;
+    if (m.big_endian != host_big) {
+      work = src.clone();
+      uint8_t* p = work.data;
+      size_t n = work.total() * work.elemSize();
+      for (size_t i = 0; i + 1 < n; i += 2) std::swap(p[i], p[i + 1]);
+    }
+    cv::Mat eight;
+    work.convertTo(eight, CV_MAKETYPE(CV_8U, work.channels()), 1.0 / 256.0);
+    work = eight;
+  }
+  cv::Mat rgb;
+  if (l.to_rgb == -1) {
+    rgb = work;
+  } else {
+    cv::cvtColor(work, rgb, l.to_rgb);
+  }
+  return Finish(rgb, t);
+}
+
+bool JpegSize(const uint8_t* d, size_t n, int* width, int* height) {
+  if (n < 4 || d[0] != 0xFF || d[1] != 0xD8) return false;
+  size_t i = 2;
+  while (i + 4 <= n) {
+    if (d[i] != 0xFF) return false;
+    uint8_t marker = d[i + 1];
+    if (marker == 0xFF) {
+      ++i;
+      continue;
+    }
+    if (marker == 0xD8 || (marker >= 0xD0 && marker <= 0xD7) || marker == 0x01) {
+      i += 2;
+      continue;
+    }
+    size_t len = (size_t{d[i + 2]} << 8) | d[i + 3];
+    if (len < 2) return false;
+    bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
+               marker != 0xCC;
+    if (sof) {
+      if (i + 9 > n) return false;
+      *height = (d[i + 5] << 8) | d[i + 6];
+      *width = (d[i + 7] << 8) | d[i + 8];
+      return *width > 0 && *height > 0;
+    }
+    i += 2 + len;
+  }
+  return false;
+}
+
+int DecodeFlagFor(int w, int h, const ImageTarget& t) {
+  if (t.size == 0) return cv::IMREAD_COLOR;
+  int side = t.center_crop ? std::min(w, h) : 0;
+  int cw = t.center_crop ? side : w, ch = t.center_crop ? side : h;
+  for (int f : {8, 4, 2}) {
+    // Reduced decode yields ceil(w / f); keep at least the target on both axes.
+    if ((cw + f - 1) / f >= t.size && (ch + f - 1) / f >= t.size) {
+      return f == 8 ? cv::IMREAD_REDUCED_COLOR_8
+                    : f == 4 ? cv::IMREAD_REDUCED_COLOR_4 : cv::IMREAD_REDUCED_COLOR_2;
+    }
+  }
+  return cv::IMREAD_COLOR;
+}
+
+RgbImage ConvertImage(const CompressedImageMsg& m, const ImageTarget& t) {
+  const uint8_t* d = m.data;
+  size_t n = m.size;
+  bool depth = m.format.find("compressedDepth") != std::string::npos;
+  if (depth) {
+    if (n < 12) throw std::runtime_error("compressedDepth image shorter than its 12-byte header");
+    d += 12;
+    n -= 12;
+  }
+  static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  bool jpeg = n >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF;
+  bool png = n >= 8 && std::equal(kPng, kPng + 8, d);
+  if (!jpeg && !png)
+    throw std::runtime_error("compressed image (format '" + m.format + "', " + std::to_string(n) +
+                             " bytes) is neither JPEG nor PNG");
+  if (n > 0x7fffffff) throw std::runtime_error("compressed image larger than 2 GiB");
+  cv::Mat buf(1, static_cast<int>(n), CV_8U, const_cast<uint8_t*>(d));
+  cv::Mat img;
+  if (depth) {
+    img = cv::imdecode(buf, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+    if (img.empty()) throw std::runtime_error("cannot decode the compressedDepth PNG");
+    if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 256.0);
+    cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
+    return Finish(img, t);
+  }
+  int flag = cv::IMREAD_COLOR;
+  int w = 0, h = 0;
+  if (jpeg && JpegSize(d, n, &w, &h)) flag = DecodeFlagFor(w, h, t);
+  img = cv::imdecode(buf, flag);
+  if (img.empty())
+    throw std::runtime_error(std::string("cannot decode the ") + (jpeg ? "JPEG" : "PNG") + " data (" +
+                             std::to_string(n) + " bytes)");
+  cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
+  return Finish(img, t);
+}
+
+}  // namespace d3p::ingest::internal

@@ -1,0 +1,42 @@
+// Internal: camera messages -> uint8 RGB frames of the dataset's size, with OpenCV.
+//
+// Method: raw images are converted to RGB from their encoding (16-bit channels are scaled by
+// 1/256 and rounded; mono is replicated to three channels); compressed images are sniffed by magic bytes
+// (JPEG, PNG; compressedDepth skips its 12-byte header) and decoded by OpenCV, JPEG at a
+// reduced DCT scale (1/2, 1/4, 1/8) when the target is at least that much smaller. Then an
+// optional centre crop to a square, then cv::resize to size x size with INTER_AREA when
+// shrinking (INTER_LINEAR when enlarging). size 0 keeps the source size.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "ingest/messages.h"
+
+namespace d3p::ingest::internal {
+
+struct ImageTarget {
+  int size = 128;            // output side in pixels; 0 = source size
+  bool center_crop = false;  // crop the centre square before resizing
+};
+
+struct RgbImage {
+  int height = 0, width = 0;
+  std::vector<uint8_t> pixels;  // [height, width, 3] RGB
+};
+
+// Throws std::runtime_error for an unsupported encoding, inconsistent sizes (data shorter than
+// step x height, step shorter than a row) or undecodable compressed data.
+RgbImage ConvertImage(const ImageMsg& msg, const ImageTarget& target);
+RgbImage ConvertImage(const CompressedImageMsg& msg, const ImageTarget& target);
+
+// The checks ConvertImage(ImageMsg) makes before touching pixels: a supported encoding, step
+// at least one row, data at least step x height. Throws std::runtime_error saying which.
+void ValidateImage(const ImageMsg& msg);
+
+// Width and height of a baseline/progressive JPEG from its SOF marker; false if not found.
+bool JpegSize(const uint8_t* data, size_t size, int* width, int* height);
+// The OpenCV imdecode flag the compressed path uses for a source of w x h (reduced JPEG).
+int DecodeFlagFor(int width, int height, const ImageTarget& target);
+
+}  // namespace d3p::ingest::internal

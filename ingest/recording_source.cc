@@ -1,0 +1,441 @@
+// The Source for real recordings (MCAP, rosbag2, ROS 1 bag): one recording is one episode.
+//
+// Pass 1 reads the mapped topics' stamps and the joint, gripper and command values (camera
+// messages are only checked, not decoded); the synchronizer picks, per tick, the camera frame
+// and interpolated joint values; pass 2 decodes just the camera messages some tick uses.
+// Memory is one container chunk plus the output episode, whatever the recording's size.
+#include <filesystem>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "ingest/image.h"
+#include "ingest/messages.h"
+#include "ingest/recording.h"
+#include "ingest/source.h"
+#include "ingest/sync.h"
+
+namespace d3p::ingest::internal {
+namespace {
+
+constexpr int kNone = -1, kJoints = 1000, kGripper = 1001, kAction = 1002;
+
+const std::string kImage = "sensor_msgs/msg/Image";
+const std::string kCompressed = "sensor_msgs/msg/CompressedImage";
+const std::string kJointState = "sensor_msgs/msg/JointState";
+const std::string kFloat64Array = "std_msgs/msg/Float64MultiArray";
+const std::string kFloat64 = "std_msgs/msg/Float64";
+const std::string kTrajectory = "trajectory_msgs/msg/JointTrajectory";
+const std::string kGripperCommand = "control_msgs/msg/GripperCommand";
+
+struct StopScan {};
+
+std::string Stamp(int64_t ns) { return std::to_string(ns) + " ns"; }
+
+class RecordingSource : public Source {
+ public:
+  RecordingSource(std::string path, std::string format, const IngestOptions& o)
+      : path_(std::move(path)), format_(std::move(format)), o_(o), m_(o.mapping) {
+    if (m_.joints.empty())
+      throw std::invalid_argument(path_ + ": recordings need --joints TOPIC (a JointState topic)");
+    if (!m_.episode_topic.empty())
+      throw std::invalid_argument(path_ + ": --episode-topic is not supported for recordings; "
+                                  "one recording is one episode (split the bag first)");
+    if (!m_.gripper.empty() && !m_.gripper_joints.empty())
+      throw std::invalid_argument("give --gripper TOPIC or --gripper-joints, not both");
+    if (m_.action == ActionSource::kCommandTopic && m_.action_topic.empty())
+      throw std::invalid_argument("--action command needs --action-topic TOPIC for recordings");
+    std::set<std::string> seen;
+    auto once = [&](const std::string& topic, const std::string& what) {
+      if (!seen.insert(topic).second)
+        throw std::invalid_argument("topic " + topic + " is mapped twice (" + what + ")");
+    };
+    for (const auto& [name, topic] : m_.cameras) once(topic, "camera " + name);
+    once(m_.joints, "joints");
+    if (!m_.gripper.empty()) once(m_.gripper, "gripper");
+    if (m_.action == ActionSource::kCommandTopic) once(m_.action_topic, "action");
+    OpenRecording(path_, format_);  // fails early for an unreadable file
+  }
+
+  std::vector<EpisodeRef> List() override {
+    EpisodeRef ref;
+    ref.input = path_;
+    ref.label = std::filesystem::path(path_).filename().string();
+    return {ref};
+  }
+
+  std::vector<std::string> joint_names() const override {
+    if (!names_ready_) {
+      names_ = m_.joint_names.empty() ? FirstJointNames() : m_.joint_names;
+      names_ready_ = true;
+    }
+    std::vector<std::string> out = names_;
+    if (HasGripper()) out.push_back("gripper");
+    return out;
+  }
+
+  dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report,
+                        std::vector<Issue>* issues) override {
+    joint_names();
+    std::unique_ptr<Recording> rec = OpenRecording(path_, format_);
+    const size_t ncam = m_.cameras.size();
+    auto defect = [&](const std::string& where, const std::string& what) {
+      if (o_.strict) throw std::runtime_error(path_ + ": " + where + ": " + what);
+      issues->push_back({ref.input, where, what});
+    };
+
+    // Roles of topics, resolved by name as topics appear.
+    std::vector<int> role;
+    auto role_of = [&](int t) {
+      while (role.size() <= static_cast<size_t>(t)) {
+        const TopicMeta& tm = rec->topics()[role.size()];
+        int r = kNone;
+        for (size_t c = 0; c < ncam; ++c)
+          if (m_.cameras[c].second == tm.name) r = static_cast<int>(c);
+        if (tm.name == m_.joints) r = kJoints;
+        if (!m_.gripper.empty() && tm.name == m_.gripper) r = kGripper;
+        if (m_.action == ActionSource::kCommandTopic && tm.name == m_.action_topic) r = kAction;
+        role.push_back(r);
+      }
+      return role[t];
+    };
+    auto stamp_of = [&](const MessageView& msg, Wire w) {
+      if (!o_.use_header_stamps) return msg.log_time_ns;
+      int64_t s = DecodeHeaderStamp(msg.data, msg.size, w);
+      return s != 0 ? s : msg.log_time_ns;
+    };
+
+    // Pass 1.
+    std::vector<std::string> fingers = m_.gripper_joints;
+    std::map<std::string, size_t> slot;  // joint name -> series
+    std::vector<std::string> series_names = names_;
+    series_names.insert(series_names.end(), fingers.begin(), fingers.end());
+    for (size_t i = 0; i < series_names.size(); ++i) slot[series_names[i]] = i;
+    std::vector<SyncStream> joint_series(series_names.size());
+    SyncStream gripper;
+    gripper.interpolate = true;
+    std::vector<SyncStream> cams(ncam);
+    std::vector<std::vector<int64_t>> cam_ordinal(ncam);
+    std::vector<int64_t> cam_count(ncam, 0);
+    std::vector<bool> cam_compressed(ncam, false);
+    SyncStream command;
+    std::vector<std::vector<double>> command_values;
+    int64_t joint_msgs = 0;
+    std::map<int, std::string> types;
+
+    rec->Read([&](int t) { return role_of(t) != kNone; },
+              [&](const MessageView& msg) {
+                const TopicMeta& tm = rec->topics()[msg.topic];
+                int r = role_of(msg.topic);
+                std::string type = NormalizeType(tm.type);
+                Wire w = WireOf(tm.encoding);
+                int64_t ordinal = r >= 0 && r < kJoints ? cam_count[r]++ : 0;
+                int64_t stamp = msg.log_time_ns;
+                try {
+                  stamp = stamp_of(msg, w);
+                  if (r >= 0 && r < kJoints) {
+                    if (type == kImage) {
+                      ValidateImage(DecodeImage(msg.data, msg.size, w));
+                    } else if (type == kCompressed) {
+                      DecodeCompressedImage(msg.data, msg.size, w);
+                      cam_compressed[r] = true;
+                    } else {
+                      throw std::invalid_argument("camera topic has type '" + tm.type +
+                                                  "', not Image or CompressedImage");
+                    }
+                    cams[r].stamps.push_back(stamp);
+                    cam_ordinal[r].push_back(ordinal);
+                  } else if (r == kJoints) {
+                    if (type != kJointState)
+                      throw std::invalid_argument("joints topic has type '" + tm.type +
+                                                  "', not sensor_msgs/JointState");
+                    JointStateMsg js = DecodeJointState(msg.data, msg.size, w);
+                    if (js.position.size() != js.name.size())
+                      throw std::runtime_error(std::to_string(js.name.size()) + " names but " +
+                                               std::to_string(js.position.size()) + " positions");
+                    ++joint_msgs;
+                    for (size_t i = 0; i < js.name.size(); ++i) {
+                      auto it = slot.find(js.name[i]);
+                      if (it == slot.end()) continue;
+                      joint_series[it->second].stamps.push_back(stamp);
+                      joint_series[it->second].values.push_back(js.position[i]);
+                    }
+                  } else if (r == kGripper) {
+                    gripper.values.push_back(GripperValue(type, tm.type, msg, w));
+                    gripper.stamps.push_back(stamp);
+                  } else if (r == kAction) {
+                    command_values.push_back(CommandValue(type, tm.type, msg, w));
+                    command.stamps.push_back(stamp);
+                  }
+                } catch (const std::invalid_argument& e) {
+                  throw std::runtime_error(path_ + ": " + tm.name + ": " + e.what());
+                } catch (const std::runtime_error& e) {
+                  defect(tm.name, "message at " + Stamp(stamp) + " skipped: " + e.what());
+                }
+              });
+    for (const std::string& w : rec->warnings()) defect("", w);
+
+    auto missing = [&](const std::string& topic, const std::string& what) {
+      std::string avail;
+      for (const TopicMeta& t : rec->topics()) avail += (avail.empty() ? "" : ", ") + t.name;
+      return std::runtime_error(path_ + ": " + what + " topic " + topic +
+                                " has no usable messages (topics: " + avail + ")");
+    };
+    std::vector<SyncStream> streams;
+    for (size_t c = 0; c < ncam; ++c) {
+      if (cams[c].stamps.empty()) throw missing(m_.cameras[c].second, "camera " + m_.cameras[c].first);
+      cams[c].group = m_.cameras[c].second;
+      streams.push_back(cams[c]);
+    }
+    if (joint_msgs == 0) throw missing(m_.joints, "joints");
+    for (size_t i = 0; i < series_names.size(); ++i) {
+      if (joint_series[i].stamps.empty())
+        throw std::runtime_error(path_ + ": joint '" + series_names[i] + "' never appears on " +
+                                 m_.joints);
+      joint_series[i].group = m_.joints;
+      joint_series[i].interpolate = true;
+      joint_series[i].messages = joint_msgs;
+      streams.push_back(joint_series[i]);
+    }
+    size_t gripper_stream = streams.size();
+    if (!m_.gripper.empty()) {
+      if (gripper.stamps.empty()) throw missing(m_.gripper, "gripper");
+      gripper.group = m_.gripper;
+      streams.push_back(gripper);
+    }
+    size_t command_stream = streams.size();
+    if (m_.action == ActionSource::kCommandTopic) {
+      if (command.stamps.empty()) throw missing(m_.action_topic, "action");
+      command.group = m_.action_topic;
+      streams.push_back(command);
+    }
+
+    SyncResult sync;
+    try {
+      sync = Synchronize(streams, o_.rate_hz, static_cast<int64_t>(o_.tolerance_s * 1e9));
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(path_ + ": " + e.what());
+    }
+    for (const std::string& i : sync.issues) defect("sync", i);
+    report->streams = sync.groups;
+
+    dataset::Episode ep;
+    const int64_t T = static_cast<int64_t>(sync.ticks.size());
+    ep.num_frames = T;
+    ep.timestamp_ns = sync.ticks;
+    ep.source = ref.label;
+    const size_t nj = names_.size();
+    const bool has_gripper = HasGripper();
+    ep.qpos_dim = static_cast<int>(nj + (has_gripper ? 1 : 0));
+    ep.qpos.resize(static_cast<size_t>(T) * ep.qpos_dim);
+    for (int64_t k = 0; k < T; ++k) {
+      float* q = &ep.qpos[k * ep.qpos_dim];
+      for (size_t j = 0; j < nj; ++j) q[j] = static_cast<float>(sync.value[ncam + j][k]);
+      if (!has_gripper) continue;
+      double g = 0;
+      if (!m_.gripper.empty()) {
+        g = sync.value[gripper_stream][k];
+      } else {
+        for (size_t f = 0; f < fingers.size(); ++f) g += sync.value[ncam + nj + f][k];
+      }
+      q[nj] = static_cast<float>(g);
+    }
+    ComposeActions(sync, command_stream, command_values, &ep);
+
+    // Pass 2: decode the camera frames the ticks use.
+    ImageTarget target{o_.image_size, o_.center_crop};
+    std::vector<std::map<int64_t, std::vector<int64_t>>> needed(ncam);  // ordinal -> ticks
+    for (size_t c = 0; c < ncam; ++c)
+      for (int64_t k = 0; k < T; ++k) needed[c][cam_ordinal[c][sync.index[c][k]]].push_back(k);
+    ep.cameras.resize(ncam);
+    for (size_t c = 0; c < ncam; ++c) {
+      ep.cameras[c].name = m_.cameras[c].first;
+      if (o_.image_size > 0) {
+        ep.cameras[c].height = ep.cameras[c].width = o_.image_size;
+        ep.cameras[c].pixels.resize(static_cast<size_t>(T) * o_.image_size * o_.image_size * 3);
+      }
+    }
+    if (ncam > 0) {
+      std::fill(cam_count.begin(), cam_count.end(), 0);
+      rec->Read([&](int t) { int r = role_of(t); return r >= 0 && r < kJoints; },
+                [&](const MessageView& msg) {
+                  int c = role_of(msg.topic);
+                  int64_t ordinal = cam_count[c]++;
+                  auto it = needed[c].find(ordinal);
+                  if (it == needed[c].end()) return;
+                  const TopicMeta& tm = rec->topics()[msg.topic];
+                  Wire w = WireOf(tm.encoding);
+                  RgbImage img;
+                  try {
+                    if (NormalizeType(tm.type) == kImage)
+                      img = ConvertImage(DecodeImage(msg.data, msg.size, w), target);
+                    else
+                      img = ConvertImage(DecodeCompressedImage(msg.data, msg.size, w), target);
+                  } catch (const std::runtime_error& e) {
+                    throw std::runtime_error(path_ + ": " + tm.name + ": message at " +
+                                             Stamp(stamp_of(msg, w)) + ": " + e.what());
+                  }
+                  dataset::CameraFrames& cf = ep.cameras[c];
+                  if (cf.pixels.empty()) {
+                    cf.height = img.height;
+                    cf.width = img.width;
+                    cf.pixels.resize(static_cast<size_t>(T) * img.height * img.width * 3);
+                  } else if (cf.height != img.height || cf.width != img.width) {
+                    throw std::runtime_error(path_ + ": " + tm.name + ": frame size " +
+                                             std::to_string(img.width) + "x" +
+                                             std::to_string(img.height) + " differs from " +
+                                             std::to_string(cf.width) + "x" +
+                                             std::to_string(cf.height) +
+                                             " (use --image-size to resize)");
+                  }
+                  size_t frame = img.pixels.size();
+                  for (int64_t k : it->second)
+                    std::copy(img.pixels.begin(), img.pixels.end(), cf.pixels.begin() + k * frame);
+                  needed[c].erase(it);
+                });
+      for (size_t c = 0; c < ncam; ++c)
+        if (!needed[c].empty())
+          throw std::runtime_error(path_ + ": " + m_.cameras[c].second +
+                                   ": the second read found fewer messages than the first");
+    }
+    return ep;
+  }
+
+ private:
+  bool HasGripper() const { return !m_.gripper.empty() || !m_.gripper_joints.empty(); }
+
+  // Names of the first JointState on the joints topic, finger joints excluded.
+  std::vector<std::string> FirstJointNames() const {
+    std::unique_ptr<Recording> rec = OpenRecording(path_, format_);
+    std::vector<std::string> names;
+    bool found = false;
+    try {
+      rec->Read([&](int t) { return rec->topics()[t].name == m_.joints; },
+                [&](const MessageView& msg) {
+                  const TopicMeta& tm = rec->topics()[msg.topic];
+                  if (NormalizeType(tm.type) != kJointState)
+                    throw std::invalid_argument(path_ + ": joints topic " + m_.joints +
+                                                " has type '" + tm.type +
+                                                "', not sensor_msgs/JointState");
+                  try {
+                    names = DecodeJointState(msg.data, msg.size, WireOf(tm.encoding)).name;
+                  } catch (const std::runtime_error&) {
+                    return;  // a malformed message: the next one names the joints
+                  }
+                  found = true;
+                  throw StopScan{};
+                });
+    } catch (const StopScan&) {
+    }
+    if (!found)
+      throw std::runtime_error(path_ + ": no readable JointState message on " + m_.joints +
+                               " to take the joint names from (give --joint-names)");
+    std::vector<std::string> out;
+    for (const std::string& n : names)
+      if (std::find(m_.gripper_joints.begin(), m_.gripper_joints.end(), n) ==
+          m_.gripper_joints.end())
+        out.push_back(n);
+    if (out.empty()) throw std::runtime_error(path_ + ": the first JointState on " + m_.joints + " names no arm joints");
+    return out;
+  }
+
+  double GripperValue(const std::string& type, const std::string& raw, const MessageView& msg,
+                      Wire w) const {
+    if (type == kJointState) {
+      double sum = 0;
+      for (double p : DecodeJointState(msg.data, msg.size, w).position) sum += p;
+      return sum;
+    }
+    if (type == kFloat64Array) {
+      std::vector<double> d = DecodeFloat64MultiArray(msg.data, msg.size, w).data;
+      if (d.empty()) throw std::runtime_error("empty Float64MultiArray");
+      return d[0];
+    }
+    if (type == kFloat64) return DecodeFloat64(msg.data, msg.size, w);
+    if (type == kGripperCommand) return DecodeGripperCommand(msg.data, msg.size, w).position;
+    throw std::invalid_argument("gripper topic has type '" + raw +
+                                "' (supported: JointState, Float64MultiArray, Float64, "
+                                "control_msgs/GripperCommand)");
+  }
+
+  std::vector<double> CommandValue(const std::string& type, const std::string& raw,
+                                   const MessageView& msg, Wire w) const {
+    auto by_name = [&](const std::vector<std::string>& names, const std::vector<double>& pos) {
+      if (names.empty()) return pos;
+      std::vector<double> out;
+      for (const std::string& n : names_) {
+        auto it = std::find(names.begin(), names.end(), n);
+        if (it == names.end()) throw std::runtime_error("command lacks joint '" + n + "'");
+        size_t i = static_cast<size_t>(it - names.begin());
+        if (i >= pos.size()) throw std::runtime_error("command has fewer positions than names");
+        out.push_back(pos[i]);
+      }
+      return out;
+    };
+    if (type == kJointState) {
+      JointStateMsg js = DecodeJointState(msg.data, msg.size, w);
+      return by_name(js.name, js.position);
+    }
+    if (type == kFloat64Array) return DecodeFloat64MultiArray(msg.data, msg.size, w).data;
+    if (type == kTrajectory) {
+      JointTrajectoryMsg jt = DecodeJointTrajectory(msg.data, msg.size, w);
+      if (jt.points.empty()) throw std::runtime_error("JointTrajectory without points");
+      return by_name(jt.joint_names, jt.points.front().positions);
+    }
+    throw std::invalid_argument("action topic has type '" + raw +
+                                "' (supported: JointState, Float64MultiArray, JointTrajectory)");
+  }
+
+  void ComposeActions(const SyncResult& sync, size_t command_stream,
+                      const std::vector<std::vector<double>>& commands,
+                      dataset::Episode* ep) const {
+    const int64_t T = ep->num_frames;
+    const int dq = ep->qpos_dim;
+    if (m_.action != ActionSource::kCommandTopic) {
+      ep->action_dim = dq;
+      ep->action.resize(ep->qpos.size());
+      for (int64_t k = 0; k < T; ++k) {
+        int64_t src = m_.action == ActionSource::kNextState ? std::min(k + 1, T - 1) : k;
+        std::copy(&ep->qpos[src * dq], &ep->qpos[src * dq] + dq, &ep->action[k * dq]);
+      }
+      return;
+    }
+    const size_t nj = names_.size();
+    size_t d = commands[sync.index[command_stream][0]].size();
+    bool append_gripper = HasGripper() && d == nj;
+    if (d != static_cast<size_t>(dq) && !append_gripper)
+      throw std::runtime_error(path_ + ": " + m_.action_topic + ": commands have " +
+                               std::to_string(d) + " values; expected " + std::to_string(dq) +
+                               (HasGripper() ? " or " + std::to_string(nj) + " (gripper added)" : ""));
+    ep->action_dim = dq;
+    ep->action.resize(static_cast<size_t>(T) * dq);
+    for (int64_t k = 0; k < T; ++k) {
+      const std::vector<double>& c = commands[sync.index[command_stream][k]];
+      if (c.size() != d)
+        throw std::runtime_error(path_ + ": " + m_.action_topic + ": command sizes change (" +
+                                 std::to_string(d) + " then " + std::to_string(c.size()) + ")");
+      for (size_t j = 0; j < d; ++j) ep->action[k * dq + j] = static_cast<float>(c[j]);
+      if (append_gripper) ep->action[k * dq + nj] = ep->qpos[k * dq + nj];
+    }
+  }
+
+  std::string path_, format_;
+  IngestOptions o_;
+  Mapping m_;
+  mutable std::vector<std::string> names_;
+  mutable bool names_ready_ = false;
+};
+
+Format RecordingFormat(const std::string& name, bool (*detect)(const std::string&)) {
+  return {name, detect, [name](const std::string& path, const IngestOptions& o) {
+            return std::unique_ptr<Source>(new RecordingSource(path, name, o));
+          }};
+}
+
+}  // namespace
+
+Format McapFormat() { return RecordingFormat("mcap", LooksLikeMcap); }
+Format Rosbag2Format() { return RecordingFormat("rosbag2", LooksLikeRosbag2); }
+Format Rosbag1Format() { return RecordingFormat("rosbag1", LooksLikeRosbag1); }
+
+}  // namespace d3p::ingest::internal
