@@ -50,6 +50,7 @@ struct IngestOptions {
   double tolerance_s = 0.1;              // max age of a camera frame at a tick, s
   bool use_header_stamps = true;         // header.stamp when set, else log time
   int image_size = 128;                  // output side in pixels; 0 keeps the source size
+  bool center_crop = false;              // recordings: crop the centre square before resizing
   dataset::WriterOptions writer;         // h, l, pad mode, zstd level (fps is set from rate)
   int jobs = 1;                          // episodes decoded in parallel
   bool strict = false;                   // a bad episode fails the run instead of being skipped
@@ -99,6 +100,28 @@ IngestReport Ingest(const IngestOptions& options);
 std::string DetectFormat(const std::string& path);
 // Every format name the readers support.
 std::vector<std::string> FormatNames();
+
+// One topic of a recording, as `d3p topics` lists it (like `ros2 bag info`).
+struct TopicInfo {
+  std::string name;           // "/camera/image_raw"
+  std::string type;           // as recorded, e.g. "sensor_msgs/msg/Image"
+  std::string encoding;       // "cdr" | "ros1"
+  int64_t message_count = 0;
+  double rate_hz = 0;         // (count - 1) / (last - first); 0 with fewer than 2 messages
+  int64_t first_ns = 0;       // log time of the first and last message, ns
+  int64_t last_ns = 0;
+};
+struct RecordingInfo {
+  std::string path;
+  std::string format;         // mcap | rosbag2 | rosbag1
+  int64_t message_count = 0;
+  int64_t start_ns = 0, end_ns = 0;
+  std::vector<TopicInfo> topics;  // sorted by name
+  std::vector<std::string> warnings;  // truncated tail, missing footer
+};
+// Lists the topics of a recording. Throws std::runtime_error naming the file and the bad
+// record for corrupt input, std::invalid_argument when `path` is not a recording.
+RecordingInfo ListTopics(const std::string& path, const std::string& format = "auto");
 
 // JSON text of a report (for --report FILE.json).
 std::string ReportJson(const IngestReport& report);
