@@ -1,0 +1,107 @@
+// The loader: bytes of the reader reach the batch, normalisation, resize, sampler, T_r, errors.
+#include "train/loader.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "tests/train/test_util.h"
+
+namespace d3p::train::internal {
+namespace {
+
+TEST(Loader, BatchHoldsReaderBytesNormalised) {
+  const std::string dir = testing::TempDir("loader");
+  TrainConfig c = LoadPreset("tiny");
+  c.data = testing::MakeData(dir);
+  DataSource src = OpenData(c);
+  const auto& sh = src.shape;
+  EXPECT_EQ(sh.views, 2);
+  EXPECT_EQ(sh.qpos_dim, 8);
+  EXPECT_EQ(sh.chunk, 16);
+  HostBatch b;
+  BuildBatch(src, *src.train, c, {3, 0}, 0, 0, true, &b);
+  ASSERT_EQ(b.b, 2);
+  dataset::Reader reader(c.data);
+  dataset::Window w = reader.Read(3);
+  const int s = 64;
+  // image of view 1 (wrist), frame t+h, pixel (y=5, x=7), channel 2
+  const int cam = src.camera_index[1];
+  const float want = w.ahead.images[cam][(5 * s + 7) * 3 + 2] / 255.f;
+  EXPECT_FLOAT_EQ(b.images[(((0 * 2 + 1) * 2 + 1) * 3 + 2) * s * s + 5 * s + 7], want);
+  const auto& info = reader.info();
+  for (int d = 0; d < 8; ++d) {
+    const float c0 = 0.5f * (info.qpos_stats.p02[d] + info.qpos_stats.p98[d]);
+    float r = info.qpos_stats.p98[d] - info.qpos_stats.p02[d];
+    if (r < 1e-4f) r = 1;
+    EXPECT_NEAR(b.qpos[d], (w.now.qpos[d] - c0) / r, 1e-5) << d;
+  }
+  for (int r = 0; r < 16; ++r) EXPECT_EQ(b.pad[r], w.now.pad[r] ? 1.f : 0.f);
+  ASSERT_EQ(b.aug.size(), b.images.size());
+  EXPECT_NE(b.aug, b.images);  // T_r changed the DKO copy
+  HostBatch again;
+  BuildBatch(src, *src.train, c, {3, 0}, 0, 0, true, &again);
+  EXPECT_EQ(again.aug, b.aug);  // deterministic in (seed, sample index)
+}
+
+TEST(Loader, ResizesToModelInput) {
+  const std::string dir = testing::TempDir("resize");
+  TrainConfig c = LoadPreset("tiny");
+  c.data = testing::MakeData(dir, 2, 48);
+  DataSource src = OpenData(c);
+  HostBatch b;
+  BuildBatch(src, *src.train, c, {0}, 0, 0, false, &b);
+  EXPECT_EQ(b.images.size(), size_t(2 * 2 * 3 * 64 * 64));
+  EXPECT_TRUE(b.aug.empty());
+}
+
+TEST(Loader, SamplerCoversEveryWindowOncePerEpoch) {
+  std::multiset<int64_t> seen;
+  for (int64_t step = 0; step < 4; ++step)  // 30 windows, batch 8: 4 batches, last has 6
+    for (int64_t w : StepWindows(30, 8, 5, step)) seen.insert(w);
+  EXPECT_EQ(seen.size(), 30u);
+  for (int64_t i = 0; i < 30; ++i) EXPECT_EQ(seen.count(i), 1u);
+  EXPECT_EQ(StepWindows(30, 8, 5, 3).size(), 6u);
+  EXPECT_NE(StepWindows(30, 8, 5, 0), StepWindows(30, 8, 5, 4));  // next epoch reshuffles
+  EXPECT_EQ(StepWindows(30, 8, 5, 9), StepWindows(30, 8, 5, 9));
+}
+
+TEST(Loader, BadDatasetsNameTheStream) {
+  const std::string dir = testing::TempDir("bad");
+  TrainConfig c = LoadPreset("tiny");
+  c.data = testing::MakeData(dir);
+  c.cameras = {"front", "overhead"};
+  try {
+    OpenData(c);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("camera 'overhead'"), std::string::npos) << e.what();
+  }
+  c.cameras = {"front", "wrist"};
+  c.action_dim = 7;
+  try {
+    OpenData(c);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("/frames/action"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Loader, ThreadsDeliverStepsInOrder) {
+  const std::string dir = testing::TempDir("threads");
+  TrainConfig c = LoadPreset("tiny");
+  c.data = testing::MakeData(dir);
+  c.workers = 3;
+  c.prefetch = 2;
+  DataSource src = OpenData(c);
+  Loader loader(src, c, 5, 11);
+  for (int64_t s = 5; s < 11; ++s) {
+    HostBatch b = loader.Next();
+    EXPECT_EQ(b.step, s);
+    EXPECT_EQ(b.windows, StepWindows(src.train->num_windows(), c.batch_size, c.seed, s));
+  }
+}
+
+}  // namespace
+}  // namespace d3p::train::internal

@@ -1,0 +1,134 @@
+// The model: parameter counts of the authors' shapes (reference §3.5), where gradients flow
+// (§4.4, §8.1), the reverse step, the draws.
+#include "train/model.h"
+
+#include <gtest/gtest.h>
+
+namespace d3p::train::internal {
+namespace {
+
+int64_t Part(const ParameterCount& pc, const std::string& name) {
+  for (const auto& [k, v] : pc.parts)
+    if (k == name) return v;
+  return -1;
+}
+
+TEST(Model, AuthorsParameterCount) {
+  // authors preset: with the two unused heads, as the authors' D3P class.
+  ParameterCount pc = CountParameters(LoadPreset("authors"));
+  EXPECT_EQ(pc.total, 272744009);
+  EXPECT_EQ(Part(pc, "unet"), 249583752);
+  EXPECT_EQ(Part(pc, "encoder_front") + Part(pc, "encoder_wrist"), 22394176);
+  EXPECT_EQ(Part(pc, "fc_act") + Part(pc, "fc_vis") + Part(pc, "attention_weight"), 8897);
+  EXPECT_EQ(Part(pc, "K"), 16384);
+  EXPECT_EQ(Part(pc, "V"), 8192);
+  EXPECT_EQ(Part(pc, "latent_policy"), 90816);
+  EXPECT_EQ(Part(pc, "regress_header"), 329088);
+  EXPECT_EQ(Part(pc, "action_header"), 312704);
+  // What changes in the authors' training: everything but K, V and the unused heads.
+  EXPECT_EQ(pc.trainable, 272077641);
+  // paper preset: no unused heads, K and V trained.
+  ParameterCount paper = CountParameters(LoadPreset("paper"));
+  EXPECT_EQ(paper.total, 272744009 - 329088 - 312704);
+  EXPECT_EQ(paper.trainable, paper.total);
+}
+
+TEST(Model, BaselineUnetCounts) {
+  EXPECT_EQ(Part(CountParameters(LoadPreset("dp_star")), "unet"), 251648136);   // cond 136
+  EXPECT_EQ(Part(CountParameters(LoadPreset("dp_minus")), "unet"), 251418760);  // cond 128
+}
+
+struct Fixture {
+  TrainConfig c;
+  Policy model{nullptr};
+  TensorBatch batch;
+  torch::Tensor ab;
+  explicit Fixture(TrainConfig cfg) : c(std::move(cfg)) {
+    model = BuildPolicy(c, 8, 8, 3);
+    torch::manual_seed(11);
+    const int b = 2, s = c.image_size;
+    batch.images = torch::rand({b, 2, 2, 3, s, s});
+    batch.aug_images = torch::rand({b, 2, 2, 3, s, s});
+    batch.qpos = torch::randn({b, 2, 8});
+    batch.action = torch::randn({b, 2, 16, 8}) * 0.3;
+    batch.pad = torch::zeros({b, 2, 16});
+    auto sched = MakeNoiseSchedule(30);
+    ab = torch::tensor(sched.alphas_cumprod).to(torch::kFloat);
+  }
+  Losses Run(const std::string& only = "") {
+    model->zero_grad();
+    Losses l = ComputeLosses(model, batch, MakeDraws(c, 2, 16, 8, 1, 0), ab);
+    torch::Tensor t = l.total;
+    for (auto& [n, v] : l.terms)
+      if (n == only) t = v;
+    t.backward();
+    return l;
+  }
+};
+
+TEST(Model, KoopmanMatricesTrainOnlyWhenAsked) {
+  Fixture trained(LoadPreset("tiny"));
+  trained.Run("dko_kvp");
+  ASSERT_TRUE(trained.model->K->weight.grad().defined());
+  EXPECT_GT(trained.model->K->weight.grad().abs().sum().item<double>(), 0);
+  EXPECT_GT(trained.model->latent_policy->first->weight.grad().abs().sum().item<double>(), 0);
+  // L_fea: K and V behind stop-gradients, the latent policy too; only the encoder learns.
+  trained.Run("dko_fea");
+  EXPECT_EQ(trained.model->K->weight.grad().abs().sum().item<double>(), 0);
+  EXPECT_EQ(trained.model->latent_policy->first->weight.grad().abs().sum().item<double>(), 0);
+  EXPECT_GT(trained.model->encoders[0]->proj->weight.grad().abs().sum().item<double>(), 0);
+  TrainConfig a = LoadPreset("tiny");
+  a.koopman_trainable = false;  // the authors' code
+  Fixture frozen(a);
+  frozen.Run();
+  EXPECT_FALSE(frozen.model->K->weight.grad().defined());
+  EXPECT_FALSE(frozen.model->V->weight.grad().defined());
+  EXPECT_GT(frozen.model->latent_policy->first->weight.grad().abs().sum().item<double>(), 0);
+}
+
+TEST(Model, EveryTinySystemRuns) {
+  for (const char* name : {"tiny", "tiny_dp_star", "tiny_dp_minus", "tiny_no_dko",
+                           "tiny_no_switch", "tiny_recon"}) {
+    Fixture f(LoadPreset(name));
+    Losses l = f.Run();
+    EXPECT_TRUE(std::isfinite(l.total.item<double>())) << name;
+  }
+  Fixture f(LoadPreset("tiny_recon"));
+  bool has = false;
+  for (auto& [n, v] : f.Run().terms) has |= n == "recon";
+  EXPECT_TRUE(has);
+}
+
+TEST(Model, ViewsStartIdentical) {
+  Policy p = BuildPolicy(LoadPreset("tiny"), 8, 8, 9);
+  auto a = p->encoders[0]->parameters(), b = p->encoders[1]->parameters();
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i]));
+  Policy q = BuildPolicy(LoadPreset("tiny"), 8, 8, 9);
+  EXPECT_TRUE(torch::equal(p->unet->t1->weight, q->unet->t1->weight));  // seeded
+}
+
+TEST(Model, ReverseStepAtZeroIsClampedX0) {
+  auto s = MakeNoiseSchedule(30);
+  torch::manual_seed(0);
+  auto x = torch::randn({1, 16, 8}) * 3, eps = torch::randn({1, 16, 8});
+  auto out = ReverseStep(x, eps, 0, s, torch::randn({1, 16, 8}));
+  const double ab = s.alphas_cumprod[0];
+  auto x0 = ((x - std::sqrt(1 - ab) * eps) / std::sqrt(ab)).clamp(-1, 1);
+  EXPECT_TRUE(torch::allclose(out, x0, 1e-5, 1e-6));
+}
+
+TEST(Model, DrawsAreSeededAndSwitchHasItsRate) {
+  TrainConfig c = LoadPreset("tiny");
+  Draws a = MakeDraws(c, 512, 16, 8, 1, 4), b = MakeDraws(c, 512, 16, 8, 1, 4);
+  EXPECT_TRUE(torch::equal(a.noise, b.noise));
+  EXPECT_TRUE(torch::equal(a.k, b.k));
+  EXPECT_NEAR(a.select.mean().item<double>(), 0.6, 0.05);
+  EXPECT_GE(a.k.min().item<int64_t>(), 0);
+  EXPECT_LE(a.k.max().item<int64_t>(), 29);
+  c.switch_per = "batch";
+  Draws p = MakeDraws(c, 4, 16, 8, 1, 4);
+  EXPECT_EQ(p.select.slice(0, 0, 4).sum().item<double>(), 4 * p.select[0].item<double>());
+}
+
+}  // namespace
+}  // namespace d3p::train::internal

@@ -1,0 +1,136 @@
+// The trainer through its public API: overfitting, exact resume, SIGTERM, NaN stop, bad input.
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+
+#include "tests/train/test_util.h"
+#include "train/train.h"
+
+namespace d3p::train {
+namespace {
+
+// A really small D3P for CPU tests (same architecture as tiny, smaller widths, 1 worker).
+TrainConfig Small(const std::string& data, const std::string& out) {
+  TrainConfig c = LoadPreset("tiny");
+  ApplyYaml("resnet_width: 8\ngn_group_channels: 8\nkeypoints: 4\nfeature_dim: 8\n"
+            "fused_dim: 8\nlatent_hidden: 16\nlatent_dim: 8\ndown_dims: [16, 32]\n"
+            "time_embed_dim: 16\nthreads: 1\nworkers: 1\nlog_every: 1\n",
+            "test", &c);
+  c.data = data;
+  c.out = out;
+  return c;
+}
+
+double MeanLoss(const std::vector<LogRow>& rows, size_t from, size_t to) {
+  double s = 0;
+  for (size_t i = from; i < to; ++i) s += rows[i].values.at("loss");
+  return s / double(to - from);
+}
+
+TEST(Trainer, OverfitsSmallDataset) {
+  const std::string dir = testing::TempDir("overfit");
+  TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
+  c.steps = 300;
+  c.lr = 2e-3;
+  c.warmup_steps = 10;
+  c.batch_size = 8;
+  c.checkpoint_every = 1000;
+  TrainResult r = Train(c, false);
+  EXPECT_EQ(r.steps_done, 300);
+  auto rows = ReadLog(c.out + "/log.jsonl");
+  ASSERT_EQ(rows.size(), 300u);
+  const double first = MeanLoss(rows, 0, 10), last = MeanLoss(rows, 290, 300);
+  EXPECT_LT(last * 10, first) << "first " << first << " last " << last;
+  EXPECT_TRUE(std::filesystem::exists(c.out + "/checkpoint.pt"));
+  EXPECT_GT(std::filesystem::file_size(c.out + "/curves.png"), 1000u);
+  for (const char* k : {"loss", "ddpm_now", "ddpm_ahead", "dko_kvp", "dko_fea", "reg", "lr",
+                        "step_s", "data_wait_s"})
+    EXPECT_TRUE(rows[5].values.count(k)) << k;
+}
+
+TEST(Trainer, ResumeMatchesUninterruptedRun) {
+  const std::string dir = testing::TempDir("resume");
+  const std::string data = testing::MakeData(dir, 3, 64, /*with_val=*/true);
+  TrainConfig full = Small(data, dir + "/full");
+  full.steps = 8;
+  full.val_every = 4;
+  full.checkpoint_every = 4;
+  Train(full, false);
+  TrainConfig part = full;
+  part.out = dir + "/part";
+  part.steps = 5;
+  Train(part, false);
+  part.steps = 8;
+  Train(part, true);
+  auto a = ReadLog(full.out + "/log.jsonl"), b = ReadLog(part.out + "/log.jsonl");
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].step, b[i].step);
+    for (const char* k : {"loss", "dko_kvp", "dko_fea", "diffusion", "lr"})
+      EXPECT_NEAR(a[i].values.at(k), b[i].values.at(k), 1e-5 * (1 + std::abs(a[i].values.at(k))))
+          << "step " << a[i].step << " " << k;
+    if (a[i].values.count("val_loss"))
+      EXPECT_NEAR(a[i].values.at("val_loss"), b[i].values.at("val_loss"), 1e-5);
+  }
+  // A different config is refused on resume.
+  part.lr = 1;
+  EXPECT_THROW(Train(part, true), std::invalid_argument);
+}
+
+TEST(Trainer, SigtermSavesACheckpoint) {
+  const std::string dir = testing::TempDir("sigterm");
+  TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
+  c.steps = 50;
+  TrainCallbacks cb;
+  cb.progress = [](int64_t done, int64_t) {
+    if (done == 3) std::raise(SIGTERM);
+  };
+  TrainResult r = Train(c, false, cb);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.steps_done, 3);
+  c.steps = 5;
+  TrainResult more = Train(c, true);
+  EXPECT_EQ(more.steps_done, 2);
+  EXPECT_FALSE(more.interrupted);
+}
+
+TEST(Trainer, NanLossStopsNamingStepAndTerm) {
+  const std::string dir = testing::TempDir("nan");
+  TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
+  c.steps = 20;
+  c.lr = 1e38;  // the first update overflows the weights
+  c.warmup_steps = 0;
+  try {
+    Train(c, false);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("step "), std::string::npos) << m;
+    EXPECT_NE(m.find("loss term '"), std::string::npos) << m;
+  }
+  EXPECT_TRUE(std::filesystem::exists(c.out + "/checkpoint.pt"));
+}
+
+TEST(Trainer, BadInputFailsBeforeTraining) {
+  const std::string dir = testing::TempDir("badinput");
+  TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
+  c.cameras = {"front", "top"};
+  try {
+    Train(c, false);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("camera 'top'"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(c.out + "/checkpoint.pt"));
+  c.cameras = {"front", "wrist"};
+  c.qpos_dim = 9;
+  EXPECT_THROW(Train(c, false), std::invalid_argument);
+  c.qpos_dim = 0;
+  c.data = dir + "/missing.h5";
+  EXPECT_THROW(Train(c, false), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace d3p::train

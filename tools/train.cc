@@ -1,0 +1,104 @@
+// d3p train --config CFG.yaml [flags]: trains a D3P policy (or a baseline system) into OUT/.
+#include <iostream>
+#include <sstream>
+
+#include "tools/cli.h"
+#include "train/train.h"
+
+namespace d3p::tools {
+
+void AddTrainCommand(CLI::App& app) {
+  struct Opts {
+    std::string config, preset, data, out, device;
+    int64_t steps = -1;
+    int batch = -1;
+    int64_t seed = -1;
+    bool resume = false, json = false, count = false;
+    std::vector<std::string> sets;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Train a D3P policy (or a baseline system of the paper's tables) on a d3p "
+               "dataset. Config = --preset (configs/NAME.yaml), then --config, then --set "
+               "KEY=VALUE and the flags below. Writes OUT/checkpoint.pt, config.yaml, log.jsonl, "
+               "curves.png. Presets: " +
+                   [] {
+                     std::string s;
+                     for (const auto& n : train::PresetNames()) s += n + " ";
+                     return s;
+                   }());
+  cmd->add_option("--config", o->config, "YAML config (keys of docs/train.md; 'preset: NAME' "
+                                         "loads a preset first)");
+  cmd->add_option("--preset", o->preset, "preset name (tiny, paper, authors, dp_star, ...)");
+  cmd->add_option("--data", o->data, "d3p dataset .h5");
+  cmd->add_option("--out", o->out, "run folder");
+  cmd->add_option("--steps", o->steps, "total optimizer steps");
+  cmd->add_option("--batch-size", o->batch, "batch size");
+  cmd->add_option("--seed", o->seed, "seed of weights, sampler, augmentation and noise");
+  cmd->add_option("--device", o->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
+  cmd->add_flag("--resume", o->resume, "continue OUT/checkpoint.pt exactly");
+  cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
+  cmd->add_flag("--json", o->json, "print the summary as JSON");
+  cmd->callback([o] {
+    train::TrainConfig c;
+    if (!o->preset.empty()) c = train::LoadPreset(o->preset);
+    if (!o->config.empty()) train::ApplyYamlFile(o->config, &c);
+    for (const auto& kv : o->sets) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos)
+        throw std::invalid_argument("--set '" + kv + "': expected KEY=VALUE");
+      train::ApplyYaml(kv.substr(0, eq) + ": " + kv.substr(eq + 1), "--set", &c);
+    }
+    if (!o->data.empty()) c.data = o->data;
+    if (!o->out.empty()) c.out = o->out;
+    if (!o->device.empty()) c.device = o->device;
+    if (o->steps >= 0) c.steps = o->steps;
+    if (o->batch >= 0) c.batch_size = o->batch;
+    if (o->seed >= 0) c.seed = static_cast<uint64_t>(o->seed);
+    if (o->count) {
+      train::ParameterCount pc = train::CountParameters(c);
+      if (o->json) {
+        nlohmann::json j = {{"total", pc.total}, {"trainable", pc.trainable}};
+        for (const auto& [k, v] : pc.parts) j["parts"][k] = v;
+        std::cout << j.dump(2) << "\n";
+      } else {
+        for (const auto& [k, v] : pc.parts) std::cout << k << ": " << v << "\n";
+        std::cout << "total: " << pc.total << " (trainable " << pc.trainable << ")\n";
+      }
+      return;
+    }
+    train::ParameterCount pc = train::CountParameters(c);
+    if (!o->json)
+      std::cerr << "model: " << pc.total << " parameters (" << pc.trainable << " trainable)\n";
+    Progress bar("train");
+    train::TrainCallbacks cb;
+    cb.progress = [&bar](int64_t d, int64_t t) { bar.Update(d, t); };
+    cb.message = [o](const std::string& m) {
+      if (!o->json) std::cerr << "\r" << m << "\n";
+    };
+    train::TrainResult r = train::Train(c, o->resume, cb);
+    if (o->json) {
+      std::cout << nlohmann::json{{"steps_done", r.steps_done}, {"interrupted", r.interrupted},
+                                  {"first_loss", r.first_loss}, {"final_loss", r.final_loss},
+                                  {"val_loss", r.val_loss}, {"steps_per_s", r.steps_per_s},
+                                  {"data_wait_share", r.data_wait_share},
+                                  {"checkpoint", r.checkpoint}, {"parameters", pc.total}}
+                       .dump(2)
+                << "\n";
+    } else {
+      std::cout << c.out << ": " << r.steps_done << " steps, loss " << r.first_loss << " -> "
+                << r.final_loss;
+      if (r.val_loss >= 0) std::cout << ", val (EMA) " << r.val_loss;
+      std::cout << ", " << r.steps_per_s << " steps/s, data wait "
+                << 100 * r.data_wait_share << "%\n";
+    }
+    if (r.interrupted) {
+      std::cerr << "interrupted: checkpoint saved to " << r.checkpoint
+                << " (continue with --resume)\n";
+      throw ExitStatus{130};
+    }
+  });
+}
+
+}  // namespace d3p::tools

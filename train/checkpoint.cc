@@ -1,0 +1,111 @@
+// Atomic run checkpoints and LoadRun.
+#include "train/model.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace d3p::train::internal {
+namespace {
+
+nlohmann::json StateJson(const RunState& s) {
+  return {{"step", s.step},
+          {"ema_updates", s.ema_updates},
+          {"config_yaml", s.config_yaml},
+          {"fingerprint", s.fingerprint},
+          {"qpos_dim", s.qpos_dim},
+          {"action_dim", s.action_dim},
+          {"chunk", s.chunk},
+          {"qpos_center", s.qpos_norm.center},
+          {"qpos_range", s.qpos_norm.range},
+          {"action_center", s.action_norm.center},
+          {"action_range", s.action_norm.range}};
+}
+
+void Fsync(const std::string& path) {
+  int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw std::runtime_error(path + ": cannot open to fsync");
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, Policy& model, Policy& ema,
+                    torch::optim::Optimizer& optim, const RunState& state) {
+  torch::serialize::OutputArchive root, m, e, o;
+  model->save(m);
+  ema->save(e);
+  optim.save(o);
+  root.write("model", m);
+  root.write("ema", e);
+  root.write("optim", o);
+  root.write("state", c10::IValue(StateJson(state).dump()));
+  const std::string tmp = path + ".partial";
+  root.save_to(tmp);
+  Fsync(tmp);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error(path + ": cannot rename checkpoint: " + ec.message());
+}
+
+RunState ReadCheckpointState(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": no checkpoint");
+  torch::serialize::InputArchive root;
+  try {
+    root.load_from(path);
+  } catch (const std::exception& ex) {
+    throw std::runtime_error(path + ": not a d3p checkpoint (" + std::string(ex.what()).substr(0, 200) + ")");
+  }
+  c10::IValue v;
+  if (!root.try_read("state", v) || !v.isString())
+    throw std::runtime_error(path + ": not a d3p checkpoint (no state)");
+  auto j = nlohmann::json::parse(v.toStringRef());
+  RunState s;
+  s.step = j.at("step");
+  s.ema_updates = j.at("ema_updates");
+  s.config_yaml = j.at("config_yaml");
+  s.fingerprint = j.at("fingerprint");
+  s.qpos_dim = j.at("qpos_dim");
+  s.action_dim = j.at("action_dim");
+  s.chunk = j.at("chunk");
+  s.qpos_norm.center = j.at("qpos_center").get<std::vector<float>>();
+  s.qpos_norm.range = j.at("qpos_range").get<std::vector<float>>();
+  s.action_norm.center = j.at("action_center").get<std::vector<float>>();
+  s.action_norm.range = j.at("action_range").get<std::vector<float>>();
+  return s;
+}
+
+void LoadCheckpoint(const std::string& path, Policy& model, Policy& ema,
+                    torch::optim::Optimizer* optim) {
+  torch::serialize::InputArchive root, m, e, o;
+  root.load_from(path, model->parameters().front().device());
+  root.read("model", m);
+  root.read("ema", e);
+  model->load(m);
+  ema->load(e);
+  if (optim) {
+    root.read("optim", o);
+    optim->load(o);
+  }
+}
+
+LoadedRun LoadRun(const std::string& path, torch::Device device) {
+  const std::string file =
+      std::filesystem::is_directory(path) ? path + "/checkpoint.pt" : path;
+  LoadedRun run;
+  run.state = ReadCheckpointState(file);
+  ApplyYaml(run.state.config_yaml, file + " (config)", &run.config);
+  run.ema = BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, run.config.seed);
+  Policy model = BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, 0);
+  model->to(device);
+  run.ema->to(device);
+  LoadCheckpoint(file, model, run.ema, nullptr);
+  run.ema->eval();
+  return run;
+}
+
+}  // namespace d3p::train::internal

@@ -1,0 +1,86 @@
+// Internal: the training loader. Reads windows with dataset::Reader and builds normalised
+// float batches (images resized to the model size, T_r of both frames) on worker threads,
+// prefetching ahead of the trainer. No torch here.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dataset/dataset.h"
+#include "train/train.h"
+
+namespace d3p::train::internal {
+
+// Per-dimension normaliser x_n = (x - center) / range, from the dataset's p02/p98.
+struct Normalizer {
+  std::vector<float> center, range;  // [D]
+};
+Normalizer MakeNormalizer(const dataset::Stats& s, const std::string& guard);
+
+// One batch on the host. B may be smaller than batch_size for the last batch of an epoch.
+struct HostBatch {
+  int64_t step = 0;              // sampler position this batch is for
+  int b = 0;                     // samples
+  std::vector<float> images;     // [B, 2, V, 3, S, S] in [0, 1]
+  std::vector<float> aug;        // [B, 2, V, 3, S, S] T_r (empty without augment)
+  std::vector<float> qpos;       // [B, 2, Dq] normalised
+  std::vector<float> action;     // [B, 2, l, Da] normalised (raw zero padding normalised)
+  std::vector<float> pad;        // [B, 2, l] 1 past the episode end
+  std::vector<int64_t> windows;  // [B] window ids in the reader
+};
+
+// The shapes every batch has.
+struct BatchShape {
+  int views = 0, size = 0, qpos_dim = 0, action_dim = 0, chunk = 0;
+};
+
+// Opens the dataset for a config and checks it: cameras present, dims as configured, split
+// names known. Throws std::invalid_argument naming the stream or key.
+struct DataSource {
+  std::unique_ptr<dataset::Reader> train, val;  // val null when there is no val split
+  std::vector<int> camera_index;                // config camera -> dataset camera
+  Normalizer qpos_norm, action_norm;
+  BatchShape shape;
+  std::string fingerprint;  // hash of the dataset description (frames, episodes, stats, meta)
+};
+DataSource OpenData(const TrainConfig& c);
+
+// Builds the samples of `windows` into `out` (thread-safe; pure function of its inputs).
+// `sample_base` keys the T_r draws (global sample index of windows[0]); batch_index keys a
+// per-batch draw.
+void BuildBatch(const DataSource& src, const dataset::Reader& reader, const TrainConfig& c,
+                const std::vector<int64_t>& windows, int64_t sample_base, int64_t batch_index,
+                bool augment, HostBatch* out);
+
+// Window ids of step `step`: epochs are seeded Fisher-Yates permutations of all windows,
+// split into ceil(M / B) batches (the last one may be short, drop_last false).
+std::vector<int64_t> StepWindows(int64_t num_windows, int batch, uint64_t seed, int64_t step);
+
+// Worker threads producing the batches of steps first, first+1, ... in order, `prefetch` ahead.
+class Loader {
+ public:
+  Loader(const DataSource& src, const TrainConfig& c, int64_t first_step, int64_t last_step);
+  ~Loader();
+  // The batch of the next step; blocks until it is ready. Rethrows a worker's error.
+  HostBatch Next();
+
+ private:
+  void Work();
+  const DataSource& src_;
+  const TrainConfig& c_;
+  int64_t next_claim_, next_take_, last_;
+  std::map<int64_t, HostBatch> ready_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::string error_;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace d3p::train::internal

@@ -1,0 +1,166 @@
+// The D3P objective (reference §4.2-4.4), the seeded draws it needs, the reverse DDPM step,
+// and the tensor file used by peers and export.
+#include <ATen/CPUGeneratorImpl.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+#include "train/model.h"
+
+namespace d3p::train::internal {
+namespace {
+
+uint64_t Mix(uint64_t x) {  // splitmix64
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+torch::Tensor Halves(const torch::Tensor& x) {  // [B, 2, ...] -> [2B, ...] (t block, then t+h)
+  auto sizes = x.sizes().vec();
+  sizes.erase(sizes.begin());
+  sizes[0] = x.size(0) * 2;
+  return x.transpose(0, 1).reshape(sizes);
+}
+
+torch::Tensor Mse(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).pow(2).mean(); }
+
+}  // namespace
+
+Draws MakeDraws(const TrainConfig& c, int batch, int chunk, int da, uint64_t seed,
+                uint64_t stream) {
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(Mix(seed ^ Mix(stream)));
+  const bool both = c.branches == "dual" && c.switch_mode == "both";
+  const int n = (both ? 4 : 2) * batch;
+  Draws d;
+  d.k = torch::randint(0, c.diffusion_steps, {n}, gen, torch::kLong);
+  d.noise = torch::randn({n, chunk, da}, gen, torch::kFloat);
+  if (c.switch_per == "batch") {
+    auto s = (torch::rand({2}, gen) < c.switch_prob).to(torch::kFloat);  // one per half
+    d.select = s.repeat_interleave(batch);
+  } else {
+    d.select = (torch::rand({2 * batch}, gen) < c.switch_prob).to(torch::kFloat);
+  }
+  return d;
+}
+
+Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws,
+                     const torch::Tensor& alphas_cumprod) {
+  const TrainConfig& c = model->config;
+  const int64_t b = batch.images.size(0);
+  const auto dev = batch.images.device();
+  torch::Tensor clean = Halves(batch.images);  // [2B, V, 3, S, S]
+  const bool aug = c.dko && batch.aug_images.defined();
+  torch::Tensor z_all = model->EncodeImages(aug ? torch::cat({clean, Halves(batch.aug_images)})
+                                                : clean);
+  torch::Tensor z = z_all.slice(0, 0, 2 * b);  // clean features, [2B, Z]
+  torch::Tensor q = Halves(batch.qpos), a = Halves(batch.action), keep = 1 - Halves(batch.pad);
+  torch::Tensor f_u;
+  if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
+
+  Losses out;
+  // --- L_ddpm on both halves, with the switch ---
+  torch::Tensor cond, target = a, mask = keep;
+  if (c.branches == "fused") {
+    cond = model->Fuse(z, q);
+  } else if (c.branches == "visual") {
+    cond = model->VisualCondition(z, f_u);
+  } else if (c.switch_mode == "both") {
+    cond = torch::cat({model->VisualCondition(z, f_u), model->Fuse(z, q)});
+    target = torch::cat({a, a});
+    mask = torch::cat({keep, keep});
+  } else {
+    auto s = draws.select.to(dev).unsqueeze(1);
+    cond = s * model->VisualCondition(z, f_u) + (1 - s) * model->Fuse(z, q);
+  }
+  auto k = draws.k.to(dev), eps = draws.noise.to(dev);
+  auto ab = alphas_cumprod.index_select(0, k).reshape({-1, 1, 1});
+  auto noisy = ab.sqrt() * target + (1 - ab).sqrt() * eps;
+  auto eps_hat = model->Denoise(noisy, k, cond);
+  auto per = ((eps_hat - eps).pow(2) * mask.unsqueeze(2)).mean({1, 2});  // [n]
+  torch::Tensor l_now, l_ahead;
+  if (per.size(0) == 4 * b) {
+    l_now = 0.5 * (per.slice(0, 0, b).mean() + per.slice(0, 2 * b, 3 * b).mean());
+    l_ahead = 0.5 * (per.slice(0, b, 2 * b).mean() + per.slice(0, 3 * b, 4 * b).mean());
+  } else {
+    l_now = per.slice(0, 0, b).mean();
+    l_ahead = per.slice(0, b, 2 * b).mean();
+  }
+  out.z = z;
+  out.eps_hat = eps_hat;
+  out.total = c.ddpm_weight_now * l_now + c.ddpm_weight_ahead * l_ahead;
+  out.terms.emplace_back("ddpm_now", l_now);
+  out.terms.emplace_back("ddpm_ahead", l_ahead);
+  out.terms.emplace_back("diffusion", 0.5 * (l_now + l_ahead));
+
+  // --- L_dko (Eq. 8) and lambda (||K||^2 + ||V||^2) ---
+  if (c.dko) {
+    auto z_t = z.slice(0, 0, b), z_h = z.slice(0, b, 2 * b), u_t = f_u.slice(0, 0, b);
+    auto kvp = Mse(z_h, model->K(z_t.detach() + model->V(u_t)));
+    auto za_t = aug ? z_all.slice(0, 2 * b, 3 * b) : z_t;
+    auto za_h = aug ? z_all.slice(0, 3 * b, 4 * b) : z_h;
+    auto kw = model->K->weight.detach(), vw = model->V->weight.detach();
+    auto fea = Mse(za_h, torch::linear(za_t + torch::linear(u_t.detach(), vw), kw));
+    auto reg = model->K->weight.pow(2).sum() + model->V->weight.pow(2).sum();
+    out.total = out.total + c.dko_weight * (c.mu * kvp + (1 - c.mu) * fea) + c.reg_lambda * reg;
+    out.terms.emplace_back("dko_kvp", kvp);
+    out.terms.emplace_back("dko_fea", fea);
+    out.terms.emplace_back("reg", reg);
+  }
+  // --- image reconstruction (ablation: replaces the DKO constraint) ---
+  if (!model->decoders.empty()) {
+    torch::Tensor rec = torch::zeros({}, z.options());
+    const int64_t f = c.feature_dim;
+    for (size_t v = 0; v < model->decoders.size(); ++v)
+      rec = rec + Mse(model->decoders[v](z.slice(1, v * f, (v + 1) * f)), clean.select(1, v));
+    rec = rec / static_cast<double>(model->decoders.size());
+    out.total = out.total + c.recon_weight * rec;
+    out.terms.emplace_back("recon", rec);
+  }
+  return out;
+}
+
+torch::Tensor ReverseStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t,
+                          const NoiseSchedule& s, const torch::Tensor& z) {
+  const double ab = s.alphas_cumprod[t], ab_prev = t > 0 ? s.alphas_cumprod[t - 1] : 1.0;
+  const double beta = s.betas[t], alpha = 1 - beta;
+  auto x0 = ((x - std::sqrt(1 - ab) * eps_hat) / std::sqrt(ab)).clamp(-1, 1);
+  auto mu = (std::sqrt(ab_prev) * beta / (1 - ab)) * x0 +
+            (std::sqrt(alpha) * (1 - ab_prev) / (1 - ab)) * x;
+  if (t == 0) return mu;
+  const double var = std::max(1e-20, (1 - ab_prev) / (1 - ab) * beta);
+  return mu + std::sqrt(var) * z;
+}
+
+void WriteTensorFile(const std::vector<std::pair<std::string, torch::Tensor>>& tensors,
+                     const std::string& path) {
+  nlohmann::json header = nlohmann::json::array();
+  int64_t offset = 0;
+  std::vector<torch::Tensor> data;
+  for (const auto& [name, t] : tensors) {
+    auto f = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
+    header.push_back({{"name", name}, {"shape", f.sizes().vec()}, {"offset", offset}});
+    offset += f.numel() * 4;
+    data.push_back(f);
+  }
+  const std::string h = header.dump();
+  const std::string tmp = path + ".partial";
+  {
+    std::ofstream o(tmp, std::ios::binary);
+    if (!o) throw std::runtime_error(tmp + ": cannot create tensor file");
+    const uint64_t n = h.size();
+    o.write("D3PT", 4);
+    o.write(reinterpret_cast<const char*>(&n), 8);
+    o.write(h.data(), static_cast<std::streamsize>(n));
+    for (const auto& f : data)
+      o.write(reinterpret_cast<const char*>(f.data_ptr<float>()), f.numel() * 4);
+    if (!o) throw std::runtime_error(tmp + ": write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error(path + ": cannot rename " + tmp);
+}
+
+}  // namespace d3p::train::internal
