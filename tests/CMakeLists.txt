@@ -1,6 +1,9 @@
 include(GoogleTest)
 add_subdirectory(dataset)
 add_subdirectory(augment)
+if(D3P_WITH_TORCH)
+  add_subdirectory(train)
+endif()
 add_subdirectory(export)
 add_subdirectory(tools)
 add_test(NAME include_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/include_rules.sh
