@@ -1,7 +1,10 @@
 add_executable(d3p main.cc cli.cc synth.cc info.cc validate.cc stats.cc split.cc merge.cc
-               bench_loader.cc
+               bench_loader.cc augment_preview.cc bench_augment.cc
                ingest.cc)
 target_include_directories(d3p PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(d3p PRIVATE d3p::augment)
+set_source_files_properties(bench_augment.cc PROPERTIES COMPILE_DEFINITIONS
+  D3P_AUGMENT_PEER="${PROJECT_SOURCE_DIR}/bench/peers/torchvision_augment.py")
 target_link_libraries(d3p PRIVATE d3p::dataset d3p::ingest CLI11::CLI11 nlohmann_json::nlohmann_json)
 if(D3P_WITH_TORCH)
   target_sources(d3p PRIVATE train.cc bench_train.cc)

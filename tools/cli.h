@@ -28,9 +28,11 @@ void AddStatsCommand(CLI::App& app);
 void AddSplitCommand(CLI::App& app);
 void AddMergeCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
+void AddAugmentPreviewCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 // `d3p bench` subcommands.
 void AddBenchLoaderCommand(CLI::App& bench);
+void AddBenchAugmentCommand(CLI::App& bench);
 void AddBenchTrainCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 
 // A progress bar on stderr, shown only when stderr is a terminal and the work has run for more
