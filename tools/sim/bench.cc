@@ -1,0 +1,65 @@
+// `d3p bench sim`: control steps/s with both cameras rendered, physics alone in the same run,
+// and the wall time of one expert demo episode.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "tools/sim/internal.h"
+
+namespace d3p::sim {
+namespace {
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Seconds for `steps` control steps of a slow joint-space sweep, observing after each.
+double TimeSteps(Task& task, int steps, uint64_t seed) {
+  task.Reset(seed, InitMode::kFixed);
+  const std::vector<double> home = task.HomeJoints();
+  Observation ob;
+  std::vector<float> action(kActionDim);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < steps; ++k) {
+    const double phase = 2 * 3.14159265358979 * k / 50.0;
+    for (int j = 0; j < kNumArmJoints; ++j)
+      action[j] = static_cast<float>(home[j] + 0.2 * std::sin(phase + j));
+    action[7] = (k / 20) % 2 ? 0.0f : 1.0f;
+    task.Step(action);
+    task.Observe(&ob);
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+BenchResult BenchSim(const BenchOptions& o) {
+  if (o.steps < 1 || o.repeats < 1) throw std::invalid_argument("bench sim: steps and repeats must be >= 1");
+  Task rendered(TaskOptions{o.task, o.image_size, {"front", "wrist"}});
+  Task physics(TaskOptions{o.task, 0, {"front", "wrist"}});
+  std::vector<double> t_full, t_phys, t_demo;
+  BenchResult r;
+  for (int k = 0; k < o.repeats; ++k) {
+    t_full.push_back(TimeSteps(rendered, o.steps, o.seed));
+    t_phys.push_back(TimeSteps(physics, o.steps, o.seed));
+    const auto t0 = std::chrono::steady_clock::now();
+    const DemoResult demo = RunExpert(rendered, o.seed + k, InitMode::kFixed);
+    t_demo.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    r.demo_episode_steps = static_cast<int>(demo.episode.num_frames);
+  }
+  const double full = Median(t_full), phys = Median(t_phys);
+  r.steps_per_s = o.steps / full;
+  r.physics_steps_per_s = o.steps / phys;
+  r.render_ms = std::max(0.0, (full - phys) / o.steps / 2 * 1e3);
+  r.demo_episode_s = Median(t_demo);
+  return r;
+}
+
+std::string BackendDescription() {
+  return "MuJoCo " + std::string(mj_versionString()) + ", " +
+         internal::Renderer::GlRendererString();
+}
+
+}  // namespace d3p::sim

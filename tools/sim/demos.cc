@@ -1,0 +1,144 @@
+// Expert demonstrations to disk: a d3p dataset (dataset::Writer) or RLBench-style folders.
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "tools/sim/internal.h"
+
+namespace d3p::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void Check(const DemoOptions& o) {
+  if (o.episodes < 1) throw std::invalid_argument("sim demos: -n must be >= 1");
+  if (o.image_size < 1 || o.image_size > 128)
+    throw std::invalid_argument("sim demos: image size " + std::to_string(o.image_size) +
+                                " is outside 1..128");
+}
+
+std::string ActionName(ActionConvention a) {
+  return a == ActionConvention::kCommanded ? "commanded" : "observed";
+}
+
+}  // namespace
+
+DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
+                       const dataset::WriterOptions& writer_options) {
+  Check(options);
+  const auto t0 = std::chrono::steady_clock::now();
+  Task task(TaskOptions{options.task, options.image_size, {"front", "wrist"}});
+  dataset::WriterOptions wo = writer_options;
+  wo.fps = kControlHz;
+  wo.action_kind = "joint_position";
+  wo.joint_names = QposNames();
+  nlohmann::json prov = {
+      {"tool", dataset::Version()},
+      {"source", "d3p sim demos"},
+      {"simulator", "MuJoCo " + std::string(mj_versionString())},
+      {"options",
+       {{"task", options.task},
+        {"episodes", options.episodes},
+        {"seed", options.seed},
+        {"episode_seeds", "seed + i"},
+        {"init", InitModeName(options.init)},
+        {"image_size", options.image_size},
+        {"actions", ActionName(options.actions)},
+        {"keep_failures", options.keep_failures},
+        {"control_hz", kControlHz},
+        {"physics_dt_s", kPhysicsDt},
+        {"substeps", kSubsteps}}}};
+  wo.provenance_json = prov.dump();
+  dataset::Writer writer = dataset::Writer::Create(path, wo);
+  DemoSummary sum;
+  for (int i = 0; i < options.episodes; ++i) {
+    DemoResult r = RunExpert(task, options.seed + static_cast<uint64_t>(i), options.init,
+                             options.expert, options.actions);
+    if (r.success) ++sum.successes;
+    else ++sum.failures;
+    if (r.success || options.keep_failures) {
+      writer.Add(r.episode);
+      ++sum.episodes;
+      sum.frames += r.episode.num_frames;
+      sum.lengths.push_back(static_cast<int>(r.episode.num_frames));
+    }
+    if (options.progress) options.progress(i + 1, options.episodes);
+  }
+  if (sum.episodes == 0)
+    throw std::runtime_error(path + ": no successful demo in " + std::to_string(options.episodes) +
+                             " episodes; nothing written");
+  writer.Finish();
+  sum.seconds = Seconds(t0);
+  return sum;
+}
+
+DemoSummary WriteRlbenchDemos(const std::string& dir, const DemoOptions& options) {
+  Check(options);
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path episodes = fs::path(dir) / "variation0" / "episodes";
+  std::error_code ec;
+  fs::create_directories(episodes, ec);
+  if (ec) throw std::runtime_error(episodes.string() + ": cannot create: " + ec.message());
+  for (const auto& e : fs::directory_iterator(episodes))
+    if (e.path().filename().string().rfind("episode", 0) == 0)
+      throw std::runtime_error(episodes.string() + ": already holds " +
+                               e.path().filename().string() + "; use an empty directory");
+  Task task(TaskOptions{options.task, options.image_size, {"front", "wrist"}});
+  DemoSummary sum;
+  for (int i = 0; i < options.episodes; ++i) {
+    DemoResult r = RunExpert(task, options.seed + static_cast<uint64_t>(i), options.init,
+                             options.expert, options.actions);
+    if (options.progress) options.progress(i + 1, options.episodes);
+    if (!r.success) {  // RLBench folders hold successful demos only
+      ++sum.failures;
+      continue;
+    }
+    ++sum.successes;
+    const std::string name = "episode" + std::to_string(sum.episodes);
+    const fs::path partial = episodes / (name + ".partial");
+    fs::remove_all(partial, ec);
+    const dataset::Episode& ep = r.episode;
+    const int s = options.image_size;
+    for (size_t c = 0; c < ep.cameras.size(); ++c) {
+      const fs::path cam_dir = partial / (ep.cameras[c].name + "_rgb");
+      fs::create_directories(cam_dir, ec);
+      if (ec) throw std::runtime_error(cam_dir.string() + ": cannot create: " + ec.message());
+      for (int64_t t = 0; t < ep.num_frames; ++t)
+        internal::WriteFileAtomic(
+            (cam_dir / (std::to_string(t) + ".png")).string(),
+            internal::EncodePng(ep.cameras[c].pixels.data() + size_t(t) * s * s * 3, s, s));
+    }
+    std::vector<internal::LowDimObservation> low(static_cast<size_t>(ep.num_frames));
+    for (int64_t t = 0; t < ep.num_frames; ++t) {
+      internal::LowDimObservation& o = low[t];
+      o.joint_positions.assign(ep.qpos.begin() + t * kQposDim,
+                               ep.qpos.begin() + t * kQposDim + kNumArmJoints);
+      o.gripper_open = ep.qpos[t * kQposDim + 7];
+      o.joint_velocities.assign(r.joint_velocities.begin() + t * kNumArmJoints,
+                                r.joint_velocities.begin() + (t + 1) * kNumArmJoints);
+      o.gripper_pose.assign(r.tool_pose.begin() + t * 7, r.tool_pose.begin() + (t + 1) * 7);
+      o.gripper_joint_positions.assign(r.finger_positions.begin() + t * 2,
+                                       r.finger_positions.begin() + (t + 1) * 2);
+    }
+    internal::WriteFileAtomic((partial / "low_dim_obs.pkl").string(),
+                              internal::PickleRlbenchDemo(low));
+    const fs::path final_dir = episodes / name;
+    fs::rename(partial, final_dir, ec);
+    if (ec) throw std::runtime_error(final_dir.string() + ": rename failed: " + ec.message());
+    ++sum.episodes;
+    sum.frames += ep.num_frames;
+    sum.lengths.push_back(static_cast<int>(ep.num_frames));
+  }
+  if (sum.episodes == 0)
+    throw std::runtime_error(dir + ": no successful demo in " + std::to_string(options.episodes) +
+                             " episodes; nothing written");
+  sum.seconds = Seconds(t0);
+  return sum;
+}
+
+}  // namespace d3p::sim

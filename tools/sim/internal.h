@@ -1,0 +1,119 @@
+// Internal to d3p::sim: the compiled-in models, the offscreen renderer, the task state the
+// experts read, and the small file writers (PNG, pickle). Nothing here is public API.
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tools/sim/sim.h"
+
+namespace d3p::sim::internal {
+
+// ---- models (models.cc, generated from tools/sim/models/*.xml at build time) ----
+struct ModelFile {
+  const char* name;  // e.g. "arm.xml"
+  const char* text;  // the MJCF source
+};
+const std::vector<ModelFile>& ModelFiles();
+// Compiles models/<task>.xml (with its includes) from the copies compiled into the library.
+// The caller owns the model (mj_deleteModel). Throws std::runtime_error with MuJoCo's message.
+mjModel* LoadTaskModel(const std::string& task);
+
+// ---- offscreen rendering (render.cc) ----
+class Renderer {
+ public:
+  // An OSMesa context with a size x size buffer and MuJoCo's render context for `model`.
+  // Throws std::runtime_error when OSMesa or the GL context cannot be created.
+  Renderer(const mjModel* model, int size);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+  // Renders fixed camera `camera_id` into rgb [size, size, 3], top row first.
+  void Render(const mjModel* model, mjData* data, int camera_id, uint8_t* rgb);
+  int size() const { return size_; }
+  static std::string GlRendererString();
+
+ private:
+  struct Gl;
+  std::unique_ptr<Gl> gl_;
+  int size_;
+};
+
+// ---- the task state (task.cc) ----
+enum class TaskKind { kOpenDrawer, kPushButton };
+
+struct Pose {
+  std::array<double, 3> pos{};       // m, world
+  std::array<double, 4> quat{1, 0, 0, 0};  // w x y z, world
+};
+
+}  // namespace d3p::sim::internal
+
+namespace d3p::sim {
+
+struct Task::Impl {
+  TaskOptions options;
+  internal::TaskKind kind = internal::TaskKind::kOpenDrawer;
+  mjModel* model = nullptr;
+  mjData* data = nullptr;
+  std::unique_ptr<internal::Renderer> renderer;
+  std::vector<int> camera_ids;
+  int arm_qpos[kNumArmJoints] = {};   // qpos addresses of joint1..7
+  int arm_dof[kNumArmJoints] = {};    // dof addresses
+  int finger_qpos[2] = {};
+  int finger_dof[2] = {};
+  int tcp_site = -1;
+  int object_body = -1;               // cabinet / button_base
+  int object_qpos = -1;               // drawer / button joint
+  int object_geom = -1;               // handle / button cap geom
+  int target_site = -1;               // handle / button_top site
+  float button_rgba[4] = {};
+  std::vector<double> home;           // [7]
+  bool success = false;
+  int steps = 0;
+  double gripper_cmd = 1;             // last gripper command (1 open, 0 close)
+
+  ~Impl();
+  void SetArmTargets(const double* q, double gripper_open);
+  void Substep();
+  double Progress() const;
+  void UpdateSuccess();
+};
+
+namespace internal {
+
+// Read access to the scene for the experts.
+struct TaskAccess {
+  static Task::Impl& Get(Task& task) { return *task.impl_; }
+};
+
+// ---- kinematics (expert.cc) ----
+// The tool point's pose for arm joints q [7] (the task's scratch data is used, not the state).
+Pose ToolPose(const Task::Impl& task, mjData* scratch, const double* q);
+
+// ---- file writers ----
+// Encodes rgb [h, w, 3] as a PNG (8-bit RGB, zlib). Throws std::runtime_error on failure.
+std::vector<uint8_t> EncodePng(const uint8_t* rgb, int width, int height);
+// Writes `bytes` to path via path.partial + fsync + rename. Throws naming the path.
+void WriteFileAtomic(const std::string& path, const std::vector<uint8_t>& bytes);
+
+// One RLBench Observation's low-dimensional fields.
+struct LowDimObservation {
+  std::vector<double> joint_positions;          // [7] rad
+  std::vector<double> joint_velocities;         // [7] rad/s
+  double gripper_open = 1;                      // 1 open, 0 closed
+  std::vector<double> gripper_pose;             // [7] xyz + quaternion (x y z w), m
+  std::vector<double> gripper_joint_positions;  // [2] m
+};
+// A pickle (protocol 2) of rlbench.demo.Demo with _observations = [Observation, ...] whose
+// attribute dicts hold the fields above as numpy float64 arrays (numpy.core.multiarray.
+// _reconstruct + BUILD), image attributes None, plus random_seed = None.
+std::vector<uint8_t> PickleRlbenchDemo(const std::vector<LowDimObservation>& observations);
+
+}  // namespace internal
+}  // namespace d3p::sim

@@ -1,0 +1,197 @@
+// d3p::sim: built-in MuJoCo tasks, scripted experts and offscreen cameras.
+//
+// A Panda-like arm (7 revolute joints + a parallel gripper, position servos, MJCF written for
+// d3p under tools/sim/models/, compiled into the library) on a table, with tasks from the D3P
+// paper: open_drawer and push_button. A Task is reset from a seed (object placement, and with
+// InitMode::kRandom every arm joint perturbed by up to +-10 degrees), stepped with absolute
+// joint targets + a gripper command (the paper's action space), observed as two 128x128 RGB
+// cameras (front, wrist) rendered offscreen with OSMesa + the 8-d proprio vector, and asked
+// whether it succeeded. Scripted experts (damped least-squares IK through MuJoCo's Jacobians,
+// waypoints, a retry when the grasp slips) produce demonstrations, written straight into the
+// d3p dataset format or as RLBench-style episode folders.
+//
+// Timing: physics dt = 2 ms; one control step = 50 physics substeps = 0.1 s, so the control
+// rate (and the dataset's fps) is 10 Hz, the paper's rate.
+//
+// Input: seeds, options. Output: Observation / Episode (plain arrays), files on disk.
+// Depends on: dataset (public header), MuJoCo 2.2, OSMesa, zlib (all private to the .cc files).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dataset/dataset.h"
+
+namespace d3p::sim {
+
+namespace internal {
+struct TaskAccess;
+}
+
+inline constexpr int kNumArmJoints = 7;
+inline constexpr int kActionDim = 8;   // 7 absolute joint targets (rad) + gripper (1 open, 0 close)
+inline constexpr int kQposDim = 8;     // 7 joint positions (rad) + gripper_open (1 open, 0 closed)
+inline constexpr double kControlHz = 10.0;
+inline constexpr int kSubsteps = 50;   // physics steps of kPhysicsDt per control step
+inline constexpr double kPhysicsDt = 0.002;  // s
+
+// Names of the built-in tasks: {"open_drawer", "push_button"}.
+std::vector<std::string> TaskNames();
+// The joint names of the qpos vector (joint1..joint7, gripper_open).
+std::vector<std::string> QposNames();
+
+enum class InitMode {
+  kFixed,   // the home configuration
+  kRandom,  // home + U(-10, +10) degrees on each of the 7 arm joints (the paper's Rand. setting)
+};
+InitMode ParseInitMode(const std::string& name);  // "fixed" | "random"; throws invalid_argument
+std::string InitModeName(InitMode mode);
+
+struct TaskOptions {
+  std::string task = "open_drawer";
+  int image_size = 128;     // pixels of both square cameras; 0 = no rendering (no images)
+  std::vector<std::string> cameras = {"front", "wrist"};  // names in the MJCF model
+};
+
+// What the policy sees at one control step.
+struct Observation {
+  std::vector<std::vector<uint8_t>> images;  // per camera of TaskOptions, [S, S, 3] RGB, top row first
+  std::vector<float> qpos;                   // [8] joint positions (rad) + gripper_open (1/0)
+  std::vector<float> finger_positions;       // [2] finger slide joints, m (0 closed, 0.04 open)
+  std::vector<float> joint_velocities;       // [7] rad/s
+  std::vector<float> tool_pose;              // [7] tool point x y z (m) + quaternion x y z w
+  double time_s = 0;                         // simulated time since reset
+};
+
+// One episode of one task. Not thread-safe; each thread owns its Task. Rendering uses its own
+// OSMesa context, made current on the calling thread by Observe().
+class Task {
+ public:
+  // Throws std::invalid_argument for an unknown task or camera name or a bad image size, and
+  // std::runtime_error when the model does not compile or OSMesa cannot create a context.
+  explicit Task(const TaskOptions& options);
+  Task(Task&&) noexcept;
+  Task& operator=(Task&&) noexcept;
+  ~Task();
+
+  const TaskOptions& options() const;
+  // Places the objects from `seed` and sets the arm to the home pose (perturbed for kRandom,
+  // with a draw of its own from the same seed); gripper open. Same seed, same scene.
+  void Reset(uint64_t seed, InitMode init);
+  // Applies action [8] (absolute joint targets in rad, clamped to the joint limits; gripper
+  // > 0.5 opens) for one control step (kSubsteps physics steps). Throws std::invalid_argument
+  // on a wrong size or a non-finite value.
+  void Step(const std::vector<float>& action);
+  // Renders the cameras (when image_size > 0) and reads the proprio state.
+  Observation Observe();
+  void Observe(Observation* out);
+  // True once the task's goal has been reached in this episode (latched).
+  bool Success() const;
+  // Control steps since Reset.
+  int steps() const;
+  // The step cap of the task (the paper's test-time max_episode_len: 256 drawer, 128 button).
+  int max_steps() const;
+  // The joint configuration of the home pose, [7] rad.
+  std::vector<double> HomeJoints() const;
+  // A task-specific progress value (drawer opening in m, button depression in m).
+  double Progress() const;
+
+  struct Impl;
+
+ private:
+  friend struct internal::TaskAccess;  // the experts of this library read the scene
+  std::unique_ptr<Impl> impl_;
+};
+
+// Scripted expert behaviour.
+struct ExpertOptions {
+  double max_speed_m_s = 0.30;     // Cartesian speed of the commanded tool point
+  double max_rot_rad_s = 1.5;      // angular speed of the commanded hand orientation
+  int max_attempts = 3;            // grasp / press attempts before giving up
+  // Fault injection for tests: open the gripper in the middle of the first pull, so the
+  // expert must notice the slip and retry.
+  bool inject_slip = false;
+};
+
+// One demonstration as recorded: frames at 10 Hz, a_t = the command sent at t.
+struct DemoResult {
+  dataset::Episode episode;  // cameras, qpos [T, 8], action [T, 8], timestamps, success
+  std::vector<float> finger_positions;  // [T, 2] m
+  std::vector<float> joint_velocities;  // [T, 7] rad/s
+  std::vector<float> tool_pose;         // [T, 7] x y z + quaternion x y z w
+  int attempts = 0;          // grasp / press attempts used
+  bool success = false;
+  double progress = 0;       // Task::Progress() at the end
+};
+
+// Which stream becomes the dataset's action rows.
+enum class ActionConvention {
+  kCommanded,  // a_t = the joint targets + gripper command the expert sent at t (default)
+  kObserved,   // a_t = q_t, the observed joint state at t (the D3P authors' convention)
+};
+ActionConvention ParseActionConvention(const std::string& name);  // "commanded" | "observed"
+
+// Runs the scripted expert on `task` from Reset(seed, init) until success (plus a short hold)
+// or the step cap. Throws only for invalid options.
+DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptions& expert = {},
+                     ActionConvention actions = ActionConvention::kCommanded);
+
+struct DemoOptions {
+  std::string task = "open_drawer";
+  int episodes = 80;
+  uint64_t seed = 0;          // episode i uses seed + i
+  InitMode init = InitMode::kFixed;
+  int image_size = 128;
+  ActionConvention actions = ActionConvention::kCommanded;
+  bool keep_failures = true;  // write failed demos too (success flag 0) instead of dropping them
+  ExpertOptions expert;
+  dataset::ProgressFn progress;
+};
+
+struct DemoSummary {
+  int episodes = 0;           // written
+  int successes = 0;
+  int failures = 0;           // failed demos (written with success 0, or dropped)
+  int64_t frames = 0;
+  double seconds = 0;         // wall time
+  std::vector<int> lengths;   // frames of each written episode
+};
+
+// Writes options.episodes expert demos into a d3p dataset at `path` (dataset::Writer: atomic,
+// fps 10, action_kind joint_position, success flags, provenance naming the task, seeds and
+// options). Throws std::runtime_error naming the path on I/O errors.
+DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
+                       const dataset::WriterOptions& writer = {});
+
+// Writes the demos as RLBench-style folders: DIR/variation0/episodes/episodeN/{front_rgb,
+// wrist_rgb}/K.png and low_dim_obs.pkl (a pickled rlbench.demo.Demo whose _observations hold
+// rlbench.backend.observation.Observation objects with joint_positions [7] float64,
+// gripper_open float, gripper_joint_positions [2] float64, ...). Each episode folder is written
+// as episodeN.partial and renamed when complete. Throws std::runtime_error naming the path.
+DemoSummary WriteRlbenchDemos(const std::string& dir, const DemoOptions& options);
+
+// `d3p bench sim`: control steps per second with both cameras rendered, beside the same steps
+// with physics only, measured in the same run.
+struct BenchOptions {
+  std::string task = "open_drawer";
+  int steps = 200;        // control steps per repeat
+  int repeats = 3;        // the median is reported
+  int image_size = 128;
+  uint64_t seed = 0;
+};
+struct BenchResult {
+  double steps_per_s = 0;          // control steps/s, physics + both cameras
+  double physics_steps_per_s = 0;  // control steps/s, physics only
+  double render_ms = 0;            // per camera frame
+  double demo_episode_s = 0;       // one expert demo episode with both cameras (median)
+  int demo_episode_steps = 0;
+};
+BenchResult BenchSim(const BenchOptions& options);
+
+// "MuJoCo 2.2.2, OpenGL <renderer string>" (creates a throwaway context for the GL part).
+std::string BackendDescription();
+
+}  // namespace d3p::sim
