@@ -171,6 +171,8 @@ IngestReport Ingest(const IngestOptions& o) {
   wo.fps = fps;
   wo.joint_names = o.mapping.joint_names;
   if (wo.joint_names.empty()) wo.joint_names = sources.front()->joint_names();
+  if (o.mapping.action == ActionSource::kCommandTopic && !sources.front()->action_kind().empty())
+    wo.action_kind = sources.front()->action_kind();
   dataset::Writer writer = dataset::Writer::Create(o.output, wo);
 
   // Decode on `jobs` threads, at most 2*jobs episodes ahead of the writer; write in order.
@@ -208,6 +210,7 @@ IngestReport Ingest(const IngestOptions& o) {
   std::vector<std::thread> pool;
   for (int k = 0; k < std::min<int>(o.jobs, static_cast<int>(n)); ++k) pool.emplace_back(worker);
   json episodes = json::array();
+  std::vector<std::pair<std::string, std::vector<int64_t>>> splits;  // from the sources
   try {
     for (size_t i = 0; i < n; ++i) {
       Done d;
@@ -236,6 +239,12 @@ IngestReport Ingest(const IngestOptions& o) {
         report.issues.push_back({work[i].ref.input, "", "episode skipped: " + msg});
         ++report.skipped;
       } else {
+        for (const std::string& name : work[i].ref.splits) {
+          auto it = std::find_if(splits.begin(), splits.end(),
+                                 [&](const auto& sp) { return sp.first == name; });
+          if (it == splits.end()) it = splits.insert(splits.end(), {name, {}});
+          it->second.push_back(static_cast<int64_t>(report.episodes.size()));
+        }
         episodes.push_back({{"input", work[i].ref.input}, {"key", work[i].ref.key},
                             {"frames", d.episode.num_frames}});
         report.episodes.push_back(std::move(d.report));
@@ -270,6 +279,7 @@ IngestReport Ingest(const IngestOptions& o) {
                {"skipped", skipped},     {"options", OptionsJson(o)}};
   writer.set_provenance_json(prov.dump());
   writer.Finish();
+  if (!splits.empty()) dataset::WriteSplits(o.output, splits);
   return report;
 }
 

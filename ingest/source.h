@@ -18,6 +18,7 @@ struct EpisodeRef {
   std::string input;  // the path given by the user
   std::string key;    // reader-specific: "demo_3", "variation0/episodes/episode2", "" = whole
   std::string label;  // the dataset's episode source string, e.g. "bag.mcap" or "f.hdf5#demo_3"
+  std::vector<std::string> splits;  // splits the source puts it in (robomimic mask/ filter keys)
 };
 
 class Source {
@@ -36,6 +37,9 @@ class Source {
   virtual double fps() const { return 0; }
   // Names of the qpos dimensions, if the format knows them (else empty).
   virtual std::vector<std::string> joint_names() const { return {}; }
+  // What the action rows mean under --action command, if the format knows (else the options'
+  // writer.action_kind stays), e.g. "robomimic:OSC_POSE".
+  virtual std::string action_kind() const { return ""; }
 };
 
 struct Format {

@@ -1,0 +1,73 @@
+// Internal: what the simulated-demo readers (RLBench, robomimic, ALOHA, D3P HDF5) share:
+// image decode and resize, the action conventions, timestamps, natural-order file listing,
+// and the Format entries they register in formats.cc.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ingest/source.h"
+
+namespace d3p::ingest::internal {
+
+// Registry entries (one per reader file), listed in formats.cc.
+Format RlbenchFormat();
+Format RobomimicFormat();
+Format AlohaFormat();
+Format D3pHdf5Format();
+
+namespace sim {
+
+// A decoded image, row-major [h, w, 3] RGB.
+struct Image {
+  int height = 0;
+  int width = 0;
+  std::vector<uint8_t> rgb;
+};
+
+// Reads a PNG/JPEG file as RGB. Throws std::runtime_error naming the file.
+Image ReadColorFile(const std::string& path);
+// Decodes JPEG/PNG bytes keeping the channel order the encoder was given (ALOHA's recorder
+// hands RGB arrays to cv2.imencode, so this returns RGB). Throws naming `where`.
+Image DecodeImageBytes(const uint8_t* data, size_t size, const std::string& where);
+// Reads an RLBench depth PNG (24-bit: value = 65536 R + 256 G + B, R the high byte) and
+// returns metres = near + value / (2^24 - 1) * (far - near), [h, w]. Throws naming the file.
+std::vector<float> ReadDepthPng(const std::string& path, double near_m, double far_m, int* height,
+                                int* width);
+
+// Appends one RGB frame to `cam`, resized to size x size (size 0 keeps the source size):
+// cv::INTER_AREA when shrinking both sides, cv::INTER_LINEAR otherwise. The first frame sets
+// the camera's size; `where` names the frame in errors.
+void AppendFrame(const uint8_t* rgb, int height, int width, int size,
+                 dataset::CameraFrames* cam, const std::string& where);
+// Appends one depth frame (metres, [h, w]) resized with cv::INTER_NEAREST and stored as 24-bit
+// micrometres in the three channels, R the high byte: metres = (65536 R + 256 G + B) * 1e-6.
+// Values outside [0, 16.777215] m are clamped and counted in *clamped.
+void AppendDepth(const std::vector<float>& metres, int height, int width, int size,
+                 dataset::CameraFrames* cam, int64_t* clamped);
+
+// Fills e->action from e->qpos (observed / next) or from `command` ([T, command_dim], the
+// file's own actions). Throws std::runtime_error naming `where` when command is needed but
+// empty.
+void FillActions(ActionSource source, const std::vector<float>& command, int command_dim,
+                 dataset::Episode* e, const std::string& where);
+// t * 1e9 / fps, rounded, for t in [0, n).
+std::vector<int64_t> Timestamps(int64_t n, double fps);
+
+// "a,b,c" -> {"a", "b", "c"}; empty items dropped.
+std::vector<std::string> SplitList(const std::string& s);
+// Natural order: "episode2" < "episode10".
+bool NaturalLess(const std::string& a, const std::string& b);
+// Names of entries of `dir` (files or folders), natural order.
+std::vector<std::string> ListDir(const std::string& dir, bool folders);
+// Throws std::invalid_argument when the mapping sets a recordings-only field (gripper,
+// gripper_joints, action_topic, episode_topic) that `format` would silently ignore.
+void RejectRecordingFields(const Mapping& m, const std::string& format);
+// The *.hdf5 / *.h5 files directly inside `dir`, full paths, natural order.
+std::vector<std::string> ListHdf5Files(const std::string& dir);
+// True when `path` starts with the HDF5 signature (at 0, 512, 1024, ... as HDF5 allows).
+bool LooksLikeHdf5(const std::string& path);
+
+}  // namespace sim
+}  // namespace d3p::ingest::internal
