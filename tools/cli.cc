@@ -55,13 +55,13 @@ std::string HumanBytes(int64_t bytes) {
   return buf;
 }
 
-nlohmann::json StatsJson(const dataset::Stats& s) {
+nlohmann::ordered_json StatsJson(const dataset::Stats& s) {
   return {{"p02", s.p02}, {"p98", s.p98}, {"min", s.min},
           {"max", s.max}, {"mean", s.mean}, {"std", s.std}};
 }
 
-nlohmann::json InfoJson(const dataset::DatasetInfo& info) {
-  using nlohmann::json;
+nlohmann::ordered_json InfoJson(const dataset::DatasetInfo& info) {
+  using json = nlohmann::ordered_json;
   json cams = json::array();
   for (const auto& c : info.cameras)
     cams.push_back({{"name", c.name}, {"height", c.height}, {"width", c.width}});

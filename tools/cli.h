@@ -53,8 +53,8 @@ class Progress {
 };
 
 // JSON of the dataset description, the `d3p info --json` document.
-nlohmann::json InfoJson(const dataset::DatasetInfo& info);
-nlohmann::json StatsJson(const dataset::Stats& s);
+nlohmann::ordered_json InfoJson(const dataset::DatasetInfo& info);
+nlohmann::ordered_json StatsJson(const dataset::Stats& s);
 // "1.2 MB"
 std::string HumanBytes(int64_t bytes);
 int64_t NowNs();

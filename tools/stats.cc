@@ -20,7 +20,7 @@ void AddStatsCommand(CLI::App& app) {
   cmd->callback([o] {
     dataset::DatasetInfo info = dataset::ReadInfo(o->file);
     if (o->json) {
-      std::cout << nlohmann::json{{"qpos", StatsJson(info.qpos_stats)},
+      std::cout << nlohmann::ordered_json{{"qpos", StatsJson(info.qpos_stats)},
                                   {"action", StatsJson(info.action_stats)}}
                        .dump(2)
                 << "\n";
