@@ -22,6 +22,7 @@ struct ExitStatus {
 // Each subcommand registers itself on the root app.
 void AddSynthCommand(CLI::App& app);
 void AddIngestCommand(CLI::App& app);
+void AddTopicsCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddValidateCommand(CLI::App& app);
 void AddStatsCommand(CLI::App& app);

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", d3p::dataset::Version());
   d3p::tools::AddSynthCommand(app);
   d3p::tools::AddIngestCommand(app);
+  d3p::tools::AddTopicsCommand(app);
   d3p::tools::AddInfoCommand(app);
   d3p::tools::AddValidateCommand(app);
   d3p::tools::AddStatsCommand(app);

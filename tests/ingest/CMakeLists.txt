@@ -1,0 +1,24 @@
+# Ingest of real recordings: unit tests, the message dump helper, and the judges (python3-rosbag,
+# Python sqlite3, npm @mcap/core + @foxglove/rosmsg2-serialization) run against it.
+d3p_test(ingest
+  SOURCES messages_test.cc sync_test.cc readers_test.cc
+  DEPS d3p::ingest ${OpenCV_LIBS})
+add_executable(ingest_dump_messages dump_messages.cc)
+target_link_libraries(ingest_dump_messages PRIVATE d3p::ingest nlohmann_json::nlohmann_json)
+
+set(INGEST_NPM ${CMAKE_BINARY_DIR}/ingest-judges)
+add_test(NAME ingest_npm_judges_setup
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/judges/npm_setup.sh ${INGEST_NPM})
+set_tests_properties(ingest_npm_judges_setup PROPERTIES FIXTURES_SETUP ingest_npm LABELS ingest)
+add_test(NAME ingest_conformance
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/judges/conformance.sh
+                 $<TARGET_FILE:ingest_dump_messages> ${CMAKE_CURRENT_SOURCE_DIR} ${INGEST_NPM}
+                 ${CMAKE_BINARY_DIR}/ingest-conformance)
+set_tests_properties(ingest_conformance PROPERTIES FIXTURES_REQUIRED ingest_npm
+                     LABELS "ingest;judge")
+add_test(NAME ingest_teleop
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/judges/teleop.sh $<TARGET_FILE:d3p>
+                 ${CMAKE_CURRENT_SOURCE_DIR} ${INGEST_NPM} ${CMAKE_BINARY_DIR}/ingest-teleop
+                 ${CMAKE_BINARY_DIR}/hdf5-plugins)
+set_tests_properties(ingest_teleop PROPERTIES FIXTURES_REQUIRED ingest_npm
+                     LABELS "ingest;judge")
