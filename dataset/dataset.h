@@ -107,7 +107,7 @@ struct Stats {
   std::vector<float> min, max;
   std::vector<float> mean, std;  // std with ddof = 0
 };
-// x: [N, D] row-major. Throws std::invalid_argument on N == 0.
+// x: [N, D] row-major. Throws std::invalid_argument on N == 0 or a non-finite value.
 Stats ComputeStats(const std::vector<float>& x, int64_t n, int dim);
 
 // One episode's row in the episode table.

@@ -46,6 +46,9 @@ Stats ComputeStats(const std::vector<float>& x, int64_t n, int dim) {
     double sum = 0;
     for (int64_t i = 0; i < n; ++i) {
       col[i] = x[i * dim + d];
+      if (!std::isfinite(col[i]))
+        throw std::invalid_argument("stats: row " + std::to_string(i) + " dim " +
+                                    std::to_string(d) + " is not finite");
       sum += col[i];
     }
     const double mean = sum / static_cast<double>(n);

@@ -44,7 +44,13 @@ bool Near(float a, float b) {
 void CheckStats(Checker& ck, const std::string& stream, const Stats& stored,
                 const std::vector<float>& x, int64_t n, int dim) {
   if (n == 0 || static_cast<int64_t>(x.size()) != n * dim) return;
-  Stats s = ComputeStats(x, n, dim);
+  Stats s;
+  try {
+    s = ComputeStats(x, n, dim);
+  } catch (const std::invalid_argument& e) {
+    ck.Add("/stats/" + stream, std::string("cannot be checked: ") + e.what());
+    return;
+  }
   struct F { const char* name; const std::vector<float>& a; const std::vector<float>& b; };
   for (const F& f : {F{"p02", stored.p02, s.p02}, F{"p98", stored.p98, s.p98},
                      F{"min", stored.min, s.min}, F{"max", stored.max, s.max},
