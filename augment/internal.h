@@ -38,10 +38,15 @@ class SplitMix64 {
 class Gaussian {
  public:
   explicit Gaussian(uint64_t seed) : rng_(seed) {}
+  // One variate from a full 64-bit draw (53-bit uniform).
   double Next();
+  // n variates, two per 64-bit draw (each from a 32-bit half: 7 bits pick the layer, 24 bits
+  // the position): the fast path of the image noise.
+  void Fill(float* out, int n);
 
  private:
   double Tail(bool negative);
+  float FromBits32(uint32_t bits);
   SplitMix64 rng_;
 };
 

@@ -2,6 +2,7 @@
 // geometry (one bilinear sample of the input, zero outside), adds the Gaussian noise and
 // multiplies by the brightness, and writes float CHW or uint8 HWC. No allocation.
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -51,52 +52,78 @@ void Transform(const Draw& d, const AugmentOptions& o, const uint8_t* rgb, int h
   internal::Gaussian gauss(
       internal::HashKey(d.noise_seed, {uint64_t(int64_t(slot.view)), uint64_t(int64_t(slot.frame))}));
   const bool noisy = o.noise_std > 0;
-  const float sigma = static_cast<float>(o.noise_std);
-  const float scale = static_cast<float>(d.brightness / 255.0);  // uint8 -> [0, 1], times m
-  const float mult = static_cast<float>(d.brightness);
+  const float sigma_m = static_cast<float>(o.noise_std * d.brightness);  // noise, times m
+  // Bilinear weights in 8.8 fixed point (1/256 px): a sample is an integer sum of weight
+  // (0..65536) times pixel, converted to [0, 1] and multiplied by m once.
+  const float scale = static_cast<float>(d.brightness / (255.0 * 65536.0));
   const int stride = w * 3;
-  const double a_xmax = w - 1, a_ymax = h - 1;
+  // Coordinates advance along a row in 16.16 fixed point (error < 0.002 px over 1024 px).
+  constexpr double kOne = 65536.0;
+  auto fixed = [](double v) { return static_cast<int64_t>(std::llround(v * kOne)); };
+  const int64_t d_ax = fixed(m[0]), d_ay = fixed(m[3]);
+  const int64_t d_sx = fixed(kx * m[0]), d_sy = fixed(ky * m[3]);
+  const int64_t a_xmax = int64_t(w - 1) << 16, a_ymax = int64_t(h - 1) << 16;
+  constexpr int kChunk = 64;
+  float noise[kChunk];
+  if (!noisy) std::fill(noise, noise + kChunk, 0.0f);
   for (int y = 0; y < h; ++y) {
     const double row_x = m[1] * y + m[2], row_y = m[4] * y + m[5];
-    for (int x = 0; x < w; ++x) {
-      const double ax = m[0] * x + row_x, ay = m[3] * x + row_y;
-      const double sx = kx * ax + tx, sy = ky * ay + ty;
-      const int x0 = FloorInt(sx), y0 = FloorInt(sy);
-      const float fx = static_cast<float>(sx - x0), fy = static_cast<float>(sy - y0);
-      float c0 = 0, c1 = 0, c2 = 0;  // bilinear sample, 0..255
-      const bool covered = ax >= 0 && ay >= 0 && ax <= a_xmax && ay <= a_ymax;
-      if (covered && x0 >= x_lo && y0 >= y_lo && x0 < x_hi && y0 < y_hi) {
-        const uint8_t* p = rgb + y0 * stride + x0 * 3;
-        const uint8_t* q = p + stride;
-        const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy);
-        const float w10 = (1 - fx) * fy, w11 = fx * fy;
-        c0 = w00 * p[0] + w01 * p[3] + w10 * q[0] + w11 * q[3];
-        c1 = w00 * p[1] + w01 * p[4] + w10 * q[1] + w11 * q[4];
-        c2 = w00 * p[2] + w01 * p[5] + w10 * q[2] + w11 * q[5];
-      } else {
-        const float cov_x = static_cast<float>(std::min(1.0, std::min(ax + 1, w - ax)));
-        const float cov_y = static_cast<float>(std::min(1.0, std::min(ay + 1, h - ay)));
-        if (cov_x > 0 && cov_y > 0) {
-          const float wx[2] = {1 - fx, fx}, wy[2] = {(1 - fy) * cov_x * cov_y, fy * cov_x * cov_y};
-          for (int j = 0; j < 2; ++j) {
-            int yy = y0 + j;
-            if (replicate) yy = std::min(std::max(yy, y_lo), y_hi);
-            else if (yy < y_lo || yy > y_hi) continue;
-            for (int k = 0; k < 2; ++k) {
-              int xx = x0 + k;
-              if (replicate) xx = std::min(std::max(xx, x_lo), x_hi);
-              else if (xx < x_lo || xx > x_hi) continue;
-              const uint8_t* p = rgb + yy * stride + xx * 3;
-              const float wt = wy[j] * wx[k];
-              c0 += wt * p[0];
-              c1 += wt * p[1];
-              c2 += wt * p[2];
+    int64_t ax = fixed(row_x), ay = fixed(row_y);
+    int64_t sx = fixed(kx * row_x + tx), sy = fixed(ky * row_y + ty);
+    for (int x_begin = 0; x_begin < w; x_begin += kChunk) {
+      const int x_end = std::min(w, x_begin + kChunk);
+      if (noisy) {
+        gauss.Fill(noise, x_end - x_begin);
+        for (int k = 0; k < x_end - x_begin; ++k) noise[k] *= sigma_m;
+      }
+      for (int x = x_begin; x < x_end;
+           ++x, ax += d_ax, ay += d_ay, sx += d_sx, sy += d_sy) {
+        const int x0 = static_cast<int>(sx >> 16), y0 = static_cast<int>(sy >> 16);  // floor
+        const int fx = static_cast<int>(sx >> 8) & 255, fy = static_cast<int>(sy >> 8) & 255;
+        int c0 = 0, c1 = 0, c2 = 0;  // bilinear sample, 0..255 * 65536
+        const bool covered = ax >= 0 && ay >= 0 && ax <= a_xmax && ay <= a_ymax;
+        if (covered && x0 >= x_lo && y0 >= y_lo && x0 < x_hi && y0 < y_hi) {
+          const uint8_t* p = rgb + y0 * stride + x0 * 3;
+          const uint8_t* q = p + stride;
+          const int w00 = (256 - fx) * (256 - fy), w01 = fx * (256 - fy);
+          const int w10 = (256 - fx) * fy, w11 = fx * fy;
+          c0 = w00 * p[0] + w01 * p[3] + w10 * q[0] + w11 * q[3];
+          c1 = w00 * p[1] + w01 * p[4] + w10 * q[1] + w11 * q[4];
+          c2 = w00 * p[2] + w01 * p[5] + w10 * q[2] + w11 * q[5];
+        } else {
+          // Border: coverage of the rotation's zero fill (1/256 steps), taps clamped to the
+          // crop window or, when padding, zero outside the input.
+          const int64_t one = int64_t(1) << 16;
+          const int64_t cx = std::max<int64_t>(0, std::min({one, ax + one, (int64_t(w) << 16) - ax}));
+          const int64_t cy = std::max<int64_t>(0, std::min({one, ay + one, (int64_t(h) << 16) - ay}));
+          const int cov_x = static_cast<int>(cx >> 8), cov_y = static_cast<int>(cy >> 8);
+          if (cov_x > 0 && cov_y > 0) {
+            const int wx[2] = {256 - fx, fx}, wy[2] = {256 - fy, fy};
+            for (int j = 0; j < 2; ++j) {
+              int yy = y0 + j;
+              if (replicate) yy = std::min(std::max(yy, y_lo), y_hi);
+              else if (yy < y_lo || yy > y_hi) continue;
+              for (int k = 0; k < 2; ++k) {
+                int xx = x0 + k;
+                if (replicate) xx = std::min(std::max(xx, x_lo), x_hi);
+                else if (xx < x_lo || xx > x_hi) continue;
+                const uint8_t* p = rgb + yy * stride + xx * 3;
+                const int wt = wy[j] * wx[k];
+                c0 += wt * p[0];
+                c1 += wt * p[1];
+                c2 += wt * p[2];
+              }
             }
+            // Apply the coverage (both 0..256) without overflowing: 255 * 65536 * 65536 > 2^31.
+            const int64_t cov = int64_t(cov_x) * cov_y;
+            c0 = static_cast<int>((c0 * cov) >> 16);
+            c1 = static_cast<int>((c1 * cov) >> 16);
+            c2 = static_cast<int>((c2 * cov) >> 16);
           }
         }
+        const float n = noise[x - x_begin];
+        sink(y * w + x, c0 * scale + n, c1 * scale + n, c2 * scale + n);
       }
-      const float n = noisy ? sigma * static_cast<float>(gauss.Next()) * mult : 0.0f;
-      sink(y * w + x, c0 * scale + n, c1 * scale + n, c2 * scale + n);
     }
   }
 }

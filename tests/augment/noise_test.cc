@@ -10,14 +10,21 @@
 namespace d3p::augment::internal {
 namespace {
 
-TEST(Noise, ZigguratIsStandardNormal) {
+// Both paths: Next() (53-bit uniform) and Fill() (two 24-bit variates per 64-bit draw, the
+// image noise).
+class Noise : public ::testing::TestWithParam<bool> {};
+
+TEST_P(Noise, ZigguratIsStandardNormal) {
   Gaussian g(12345);
   const int n = 1000000;
   std::vector<double> v(n);
+  std::vector<float> filled(n);
+  if (GetParam()) g.Fill(filled.data(), n);
   double s1 = 0, s2 = 0, s4 = 0;
   int beyond3 = 0, beyond_tail = 0;
-  for (double& x : v) {
-    x = g.Next();
+  for (int k = 0; k < n; ++k) {
+    double& x = v[k];
+    x = GetParam() ? filled[k] : g.Next();
     s1 += x;
     s2 += x * x;
     s4 += x * x * x * x;
@@ -40,7 +47,10 @@ TEST(Noise, ZigguratIsStandardNormal) {
   EXPECT_LT(d, 1.95 / std::sqrt(double(n)));
 }
 
-TEST(Noise, StreamsAreDeterministicAndDistinct) {
+INSTANTIATE_TEST_SUITE_P(Paths, Noise, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "Fill" : "Next"; });
+
+TEST(NoiseStreams, DeterministicAndDistinct) {
   Gaussian a(1), b(1), c(2);
   int equal_other = 0;
   for (int i = 0; i < 1000; ++i) {
