@@ -1,5 +1,6 @@
 include(GoogleTest)
 add_subdirectory(dataset)
+add_subdirectory(ingest/sim)
 add_subdirectory(ingest)
 add_subdirectory(augment)
 if(D3P_WITH_TORCH)

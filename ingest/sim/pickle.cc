@@ -3,6 +3,7 @@
 #include "ingest/sim/pickle.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -47,7 +48,12 @@ void ParseDescr(const std::string& descr, Array* a, const std::string& fail_pref
     throw std::runtime_error(fail_prefix + "numpy dtype '" + descr +
                              "' is not supported (only bool, int, uint and float arrays)");
   a->kind = d[0];
-  a->item_size = std::stoi(d.substr(1));
+  a->item_size = 0;
+  for (size_t k = 1; k < d.size(); ++k) {
+    if (!std::isdigit(static_cast<unsigned char>(d[k])) || k > 3)
+      throw std::runtime_error(fail_prefix + "numpy dtype '" + descr + "' is not supported");
+    a->item_size = a->item_size * 10 + (d[k] - '0');
+  }
   bool ok = a->kind == 'f' ? (a->item_size == 2 || a->item_size == 4 || a->item_size == 8)
                            : (a->item_size == 1 || a->item_size == 2 || a->item_size == 4 ||
                               a->item_size == 8);
@@ -497,6 +503,7 @@ class Machine {
     int64_t n = 1;
     for (const auto& s : shape.items) {
       if (s->kind != Kind::kInt || s->i < 0) Fail(fn + ": bad shape entry " + Describe(*s));
+      if (s->i > 0 && n > (int64_t{1} << 40) / s->i) Fail(fn + ": array shape is too large");
       a->shape.push_back(s->i);
       n *= s->i;
     }
@@ -582,7 +589,11 @@ std::vector<double> Array::ToDoubles() const {
 }
 
 ValuePtr Load(const std::vector<uint8_t>& bytes, const std::string& where) {
-  return Machine(bytes, where).Run();
+  try {
+    return Machine(bytes, where).Run();
+  } catch (const std::logic_error& e) {  // a bound our checks missed: still the input's fault
+    throw std::runtime_error(where + ": malformed pickle (" + e.what() + ")");
+  }
 }
 
 ValuePtr LoadFile(const std::string& path) {

@@ -1,0 +1,160 @@
+// The native pickle reader against pickles written by /usr/bin/python3 + numpy (protocols 2-5,
+// numpy 1.x and 2.x module names, RLBench stand-in classes).
+#include "ingest/sim/pickle.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "tests/ingest/sim/test_util.h"
+
+namespace d3p::ingest::internal::pickle {
+namespace {
+
+using d3p::ingest::testing::Fixture;
+using d3p::ingest::testing::TempDir;
+
+const Value& Get(const Value& o, const std::string& name) {
+  const Value* v = Attr(o, name);
+  if (!v) v = Item(o, name);
+  if (!v) throw std::runtime_error("missing " + name);
+  return *v;
+}
+
+class PickleTest : public ::testing::TestWithParam<std::tuple<int, const char*>> {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    ASSERT_EQ(Fixture("pickles " + *dir_ / ""), 0);
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static TempDir* dir_;
+};
+TempDir* PickleTest::dir_ = nullptr;
+
+TEST_P(PickleTest, ReadsDemoWrittenByPython) {
+  auto [protocol, names] = GetParam();
+  std::string path = *dir_ / ("p" + std::to_string(protocol) + "_" + names + ".pkl");
+  ValuePtr root = LoadFile(path);
+  ASSERT_EQ(root->kind, Kind::kObject);
+  EXPECT_EQ(root->str, "rlbench.demo.Demo");
+  const Value& obs = Get(*root, "_observations");
+  ASSERT_EQ(obs.kind, Kind::kList);
+  ASSERT_EQ(obs.items.size(), 3u);
+  for (int t = 0; t < 3; ++t) {
+    const Value& o = *obs.items[t];
+    EXPECT_EQ(o.str, "rlbench.backend.observation.Observation");
+    std::vector<double> jp = AsDoubles(Get(o, "joint_positions"), "jp");
+    ASSERT_EQ(jp.size(), 7u);
+    for (int k = 0; k < 7; ++k) EXPECT_DOUBLE_EQ(jp[k], t + 0.1 * k);
+    EXPECT_EQ(AsDouble(Get(o, "gripper_open"), "g"), t % 2 == 0 ? 1.0 : 0.0);
+    std::vector<double> gj = AsDoubles(Get(o, "gripper_joint_positions"), "gj");
+    ASSERT_EQ(gj.size(), 2u);
+    EXPECT_FLOAT_EQ(static_cast<float>(gj[0]), 0.04f - 0.001f * t);
+    EXPECT_EQ(Get(o, "front_rgb").kind, Kind::kNone);
+    const Value& misc = Get(o, "misc");
+    EXPECT_DOUBLE_EQ(AsDouble(Get(misc, "front_camera_near"), "near"), 0.01);  // numpy scalar
+    EXPECT_DOUBLE_EQ(AsDouble(Get(misc, "front_camera_far"), "far"), 4.5);
+    EXPECT_DOUBLE_EQ(AsDouble(Get(misc, "wrist_camera_far"), "far"), 2.0);  // float32 scalar
+    const Value& ext = Get(misc, "front_camera_extrinsics");
+    ASSERT_EQ(ext.kind, Kind::kArray);
+    EXPECT_EQ(ext.array->shape, (std::vector<int64_t>{4, 4}));
+    EXPECT_EQ(ext.array->ToDoubles()[6], 6.0);
+    if (t > 0) {
+      std::vector<double> a = AsDoubles(Get(misc, "joint_position_action"), "a");
+      ASSERT_EQ(a.size(), 8u);
+      EXPECT_DOUBLE_EQ(a[3], 100 + t + 0.03);
+    }
+  }
+  const Value& seed = Get(*root, "random_seed");
+  ASSERT_EQ(seed.kind, Kind::kTuple);
+  EXPECT_EQ(seed.items[0]->str, "MT19937");
+  EXPECT_EQ(seed.items[1]->array->kind, 'u');
+  EXPECT_EQ(seed.items[1]->array->size(), 624);
+
+  const Value& x = Get(*root, "extras");
+  EXPECT_EQ(AsDoubles(Get(x, "fortran"), "f"), (std::vector<double>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(Get(x, "fortran").array->shape, (std::vector<int64_t>{2, 3}));
+  EXPECT_EQ(AsDoubles(Get(x, "big_endian"), "be"), (std::vector<double>{1.5, -2.25}));
+  EXPECT_EQ(AsDoubles(Get(x, "bools"), "b"), (std::vector<double>{1, 0, 1}));
+  EXPECT_EQ(AsDoubles(Get(x, "u16"), "u"), (std::vector<double>{1, 65535}));
+  EXPECT_EQ(AsDoubles(Get(x, "half"), "h"), (std::vector<double>{0.5, -3.0}));
+  EXPECT_EQ(Get(x, "bytes").kind, Kind::kBytes);
+  EXPECT_EQ(Get(x, "bytes").str, std::string("\x00\xffraw", 5));
+  EXPECT_EQ(Get(x, "set").kind, Kind::kSet);
+  EXPECT_EQ(Get(x, "set").items.size(), 2u);
+  EXPECT_EQ(Get(x, "frozen").items.size(), 1u);
+  EXPECT_EQ(Get(x, "none").kind, Kind::kNone);
+  EXPECT_EQ(Get(x, "big").kind, Kind::kBigInt);
+  EXPECT_EQ(Get(x, "neg").i, -123456789012);
+  EXPECT_EQ(Get(x, "tuple").items[1]->items[1]->str, "x");
+  EXPECT_EQ(Get(x, "text").str, "h\xc3\xa9llo");
+  EXPECT_EQ(Get(x, "i32").i, -7);
+  EXPECT_EQ(Item(x, "shared"), Item(x, "alias"));  // memo keeps shared references
+}
+
+INSTANTIATE_TEST_SUITE_P(Protocols, PickleTest,
+                         ::testing::Combine(::testing::Values(2, 3, 4, 5),
+                                            ::testing::Values("numpy1", "numpy2")));
+
+// Writes a pickle with an inline python expression.
+std::string PythonPickle(const TempDir& dir, const std::string& name, const std::string& code) {
+  std::string path = dir / name;
+  std::string cmd = "/usr/bin/python3 -c \"import pickle, datetime; open('" + path +
+                    "', 'wb').write(" + code + ")\"";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  return path;
+}
+
+void ExpectError(const std::string& path, const std::string& needle) {
+  try {
+    LoadFile(path);
+    ADD_FAILURE() << path << " loaded, expected an error with '" << needle << "'";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(PickleErrors, NameWhatIsUnsupported) {
+  TempDir dir;
+  ExpectError(PythonPickle(dir, "p0.pkl", "pickle.dumps([1, 2], 0)"), "protocols 2-5");
+  ExpectError(PythonPickle(dir, "date.pkl", "pickle.dumps(datetime.date(2020, 1, 2), 4)"),
+              "datetime.date");
+  ExpectError(PythonPickle(dir, "short.pkl", "pickle.dumps(list(range(100)), 4)[:-20]"),
+              "truncated");
+  ExpectError(PythonPickle(dir, "oob.pkl",
+                           "pickle.dumps(pickle.PickleBuffer(b'abc'), 5, buffer_callback=lambda b: "
+                           "False)"),
+              "out-of-band");
+  ExpectError(dir / "missing.pkl", "cannot open");
+}
+
+TEST(PickleErrors, GarbageNeverCrashes) {
+  // Every prefix and a byte-flipped copy of a real pickle either loads or throws.
+  TempDir dir;
+  std::string path = dir / "demo.pkl";
+  ASSERT_EQ(Fixture("pickle " + path + " 4 numpy1"), 0);
+  std::ifstream f(path, std::ios::binary);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  int errors = 0;
+  for (size_t n = 0; n < bytes.size(); n += 7) {
+    std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + n);
+    try {
+      Load(cut, "cut");
+    } catch (const std::runtime_error&) {
+      ++errors;
+    }
+    std::vector<uint8_t> flip = bytes;
+    flip[n] ^= 0x5a;
+    try {
+      Load(flip, "flip");
+    } catch (const std::runtime_error&) {
+      ++errors;
+    }
+  }
+  EXPECT_GT(errors, 0);
+}
+
+}  // namespace
+}  // namespace d3p::ingest::internal::pickle
