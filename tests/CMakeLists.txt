@@ -7,6 +7,7 @@ if(D3P_WITH_TORCH)
   add_subdirectory(train)
 endif()
 add_subdirectory(export)
+add_subdirectory(sim)
 add_subdirectory(tools)
 add_test(NAME include_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/include_rules.sh
          ${PROJECT_SOURCE_DIR})

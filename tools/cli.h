@@ -29,10 +29,12 @@ void AddStatsCommand(CLI::App& app);
 void AddSplitCommand(CLI::App& app);
 void AddMergeCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
+void AddSimCommand(CLI::App& app);
 void AddAugmentPreviewCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 // `d3p bench` subcommands.
 void AddBenchLoaderCommand(CLI::App& bench);
+void AddBenchSimCommand(CLI::App& bench);
 void AddBenchAugmentCommand(CLI::App& bench);
 void AddBenchTrainCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 

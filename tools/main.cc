@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   d3p::tools::AddSplitCommand(app);
   d3p::tools::AddMergeCommand(app);
   d3p::tools::AddBenchCommand(app);
+  d3p::tools::AddSimCommand(app);
   d3p::tools::AddAugmentPreviewCommand(app);
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);

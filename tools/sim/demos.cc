@@ -124,6 +124,15 @@ DemoSummary WriteRlbenchDemos(const std::string& dir, const DemoOptions& options
       o.gripper_pose.assign(r.tool_pose.begin() + t * 7, r.tool_pose.begin() + (t + 1) * 7);
       o.gripper_joint_positions.assign(r.finger_positions.begin() + t * 2,
                                        r.finger_positions.begin() + (t + 1) * 2);
+      // Observation t holds the command applied at t - 1; observation 0 the reset's targets
+      // (its own joint positions, gripper open).
+      if (t == 0) {
+        o.joint_position_action = o.joint_positions;
+        o.joint_position_action.push_back(1.0);
+      } else {
+        o.joint_position_action.assign(r.commanded.begin() + (t - 1) * kActionDim,
+                                       r.commanded.begin() + t * kActionDim);
+      }
     }
     internal::WriteFileAtomic((partial / "low_dim_obs.pkl").string(),
                               internal::PickleRlbenchDemo(low));

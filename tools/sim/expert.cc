@@ -166,6 +166,7 @@ class Script {
     out_->joint_velocities.insert(out_->joint_velocities.end(), ob.joint_velocities.begin(),
                                   ob.joint_velocities.end());
     out_->tool_pose.insert(out_->tool_pose.end(), ob.tool_pose.begin(), ob.tool_pose.end());
+    out_->commanded.insert(out_->commanded.end(), action.begin(), action.end());
     task_.Step(action);
   }
 
@@ -277,7 +278,7 @@ void OpenDrawer(Script& s) {
       const double pulled = (cmd.pos[0] - grasp.pos[0]) * pull[0] + (cmd.pos[1] - grasp.pos[1]) * pull[1];
       if (s.o_.inject_slip && attempt == 1 && pulled > 0.06) gripper = 1;
       const double opened = t.data->qpos[t.object_qpos] - start;
-      if (pulled - opened > 0.04) {
+      if (pulled - opened > 0.025) {
         slipped = true;
         break;
       }

@@ -109,6 +109,9 @@ struct LowDimObservation {
   double gripper_open = 1;                      // 1 open, 0 closed
   std::vector<double> gripper_pose;             // [7] xyz + quaternion (x y z w), m
   std::vector<double> gripper_joint_positions;  // [2] m
+  // misc["joint_position_action"]: the command that led to this observation (RLBench's
+  // convention: observation t+1 holds the action applied at t), [8] rad + gripper.
+  std::vector<double> joint_position_action;
 };
 // A pickle (protocol 2) of rlbench.demo.Demo with _observations = [Observation, ...] whose
 // attribute dicts hold the fields above as numpy float64 arrays (numpy.core.multiarray.

@@ -167,6 +167,11 @@ std::vector<uint8_t> PickleRlbenchDemo(const std::vector<LowDimObservation>& obs
       p.Float(1.0);
       p.Str("misc");
       p.Byte('}');
+      p.Byte('(');
+      p.Str("joint_position_action");
+      p.ArrayF64(o.joint_position_action,
+                 {static_cast<int64_t>(o.joint_position_action.size())});
+      p.Byte('u');  // SETITEMS
       p.EndObject();
     }
     p.Byte('e');  // APPENDS

@@ -122,6 +122,7 @@ struct DemoResult {
   std::vector<float> finger_positions;  // [T, 2] m
   std::vector<float> joint_velocities;  // [T, 7] rad/s
   std::vector<float> tool_pose;         // [T, 7] x y z + quaternion x y z w
+  std::vector<float> commanded;         // [T, 8] the command sent at t, whatever the convention
   int attempts = 0;          // grasp / press attempts used
   bool success = false;
   double progress = 0;       // Task::Progress() at the end

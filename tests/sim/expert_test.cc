@@ -1,0 +1,74 @@
+// Scripted experts: success over a set of seeds (no rendering, to stay fast), the retry after a
+// slipped grasp, and the recorded streams.
+#include <gtest/gtest.h>
+
+#include "tools/sim/sim.h"
+
+namespace d3p::sim {
+namespace {
+
+int Successes(const std::string& name, InitMode init, int seeds, uint64_t first) {
+  Task task(TaskOptions{name, 0});
+  int ok = 0;
+  for (int i = 0; i < seeds; ++i) {
+    const DemoResult r = RunExpert(task, first + i, init);
+    ok += r.success;
+    EXPECT_EQ(r.episode.success, r.success ? 1 : 0);
+    EXPECT_LE(r.episode.num_frames, task.max_steps());
+  }
+  return ok;
+}
+
+// >= 95% of seeds, for both tasks and both init modes.
+TEST(Expert, OpenDrawerSucceedsOnAtLeast95PercentOfSeeds) {
+  EXPECT_GE(Successes("open_drawer", InitMode::kRandom, 20, 1000), 19);
+  EXPECT_GE(Successes("open_drawer", InitMode::kFixed, 10, 2000), 10 * 95 / 100);
+}
+
+TEST(Expert, PushButtonSucceedsOnAtLeast95PercentOfSeeds) {
+  EXPECT_GE(Successes("push_button", InitMode::kRandom, 20, 1000), 19);
+  EXPECT_GE(Successes("push_button", InitMode::kFixed, 10, 2000), 10 * 95 / 100);
+}
+
+TEST(Expert, RetriesAfterTheGraspSlips) {
+  Task task(TaskOptions{"open_drawer", 0});
+  ExpertOptions slip;
+  slip.inject_slip = true;
+  const DemoResult r = RunExpert(task, 7, InitMode::kFixed, slip);
+  EXPECT_TRUE(r.success);
+  EXPECT_GE(r.attempts, 2);
+  const DemoResult clean = RunExpert(task, 7, InitMode::kFixed);
+  EXPECT_TRUE(clean.success);
+  EXPECT_EQ(clean.attempts, 1);
+  EXPECT_GT(r.episode.num_frames, clean.episode.num_frames);
+}
+
+TEST(Expert, RecordsFramesAtTenHzWithBothConventions) {
+  Task task(TaskOptions{"push_button", 16});
+  const DemoResult r = RunExpert(task, 3, InitMode::kFixed);
+  const dataset::Episode& ep = r.episode;
+  ASSERT_GT(ep.num_frames, 5);
+  ASSERT_EQ(ep.cameras.size(), 2u);
+  EXPECT_EQ(ep.cameras[0].name, "front");
+  EXPECT_EQ(ep.cameras[1].name, "wrist");
+  EXPECT_EQ(ep.cameras[1].pixels.size(), size_t(ep.num_frames) * 16 * 16 * 3);
+  EXPECT_EQ(ep.qpos.size(), size_t(ep.num_frames) * 8);
+  EXPECT_EQ(ep.action.size(), size_t(ep.num_frames) * 8);
+  EXPECT_EQ(r.finger_positions.size(), size_t(ep.num_frames) * 2);
+  for (int64_t t = 0; t < ep.num_frames; ++t) EXPECT_EQ(ep.timestamp_ns[t], t * 100000000);
+  // Commanded actions lead the observed state: the next frame moves toward a_t.
+  double lead = 0, lag = 0;
+  for (int64_t t = 0; t + 1 < ep.num_frames; ++t)
+    for (int j = 0; j < 7; ++j) {
+      lead += std::abs(ep.action[t * 8 + j] - ep.qpos[(t + 1) * 8 + j]);
+      lag += std::abs(ep.action[t * 8 + j] - ep.qpos[t * 8 + j]);
+    }
+  EXPECT_LT(lead, lag);
+  const DemoResult o = RunExpert(task, 3, InitMode::kFixed, {}, ActionConvention::kObserved);
+  EXPECT_EQ(o.episode.action, o.episode.qpos);
+  EXPECT_EQ(o.episode.qpos, ep.qpos);  // same seed, same demo
+  EXPECT_EQ(o.episode.cameras[0].pixels, ep.cameras[0].pixels);
+}
+
+}  // namespace
+}  // namespace d3p::sim

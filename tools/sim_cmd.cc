@@ -1,0 +1,101 @@
+// d3p sim demos --task T -n N --seed S -o OUT.h5 | --rlbench-dir DIR: scripted expert demos of
+// the built-in MuJoCo tasks, straight into the dataset format (or RLBench-style folders).
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+
+#include "tools/cli.h"
+#include "tools/sim/sim.h"
+
+namespace d3p::tools {
+
+void AddSimCommand(CLI::App& app) {
+  CLI::App* sim = app.add_subcommand(
+      "sim", "Built-in MuJoCo tasks (open_drawer, push_button) with a Panda-like arm: scripted "
+             "demos and (later) closed-loop evaluation");
+  sim->require_subcommand(1);
+  struct Opts {
+    sim::DemoOptions demo;
+    dataset::WriterOptions writer;
+    std::string out, rlbench_dir, init = "fixed", actions = "commanded", pad = "zero_mask";
+    bool drop_failures = false;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* cmd = sim->add_subcommand(
+      "demos", "Run the scripted expert (IK waypoints, retry on a slipped grasp) for N seeded "
+               "episodes and write them as a d3p dataset (-o, with success flags) or as "
+               "RLBench-style folders (--rlbench-dir). Episode i uses seed S+i; 10 Hz control, "
+               "cameras front + wrist.");
+  cmd->add_option("--task", o->demo.task, "open_drawer | push_button")
+      ->default_val("open_drawer")
+      ->check(CLI::IsMember(sim::TaskNames()));
+  cmd->add_option("-n,--episodes", o->demo.episodes, "number of episodes")->default_val(80)
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o->demo.seed, "seed of episode 0")->default_val(0);
+  cmd->add_option("--init", o->init, "fixed (home pose) | random (+-10 deg per joint)")
+      ->default_val("fixed")
+      ->check(CLI::IsMember({"fixed", "random"}));
+  cmd->add_option("--image-size", o->demo.image_size, "square camera side, 1..128 pixels")
+      ->default_val(128)
+      ->check(CLI::Range(1, 128));
+  cmd->add_option("--actions", o->actions,
+                  "commanded (a_t = joint targets sent at t) | observed (a_t = q_t, the D3P "
+                  "authors' convention)")
+      ->default_val("commanded")
+      ->check(CLI::IsMember({"commanded", "observed"}));
+  cmd->add_flag("--drop-failures", o->drop_failures,
+                "leave failed demos out of the dataset (default: keep them, success = 0)");
+  cmd->add_option("--horizon", o->writer.horizon, "window offset h (frames)")->default_val(4);
+  cmd->add_option("--chunk", o->writer.chunk, "action chunk length l")->default_val(16);
+  cmd->add_option("--pad-mode", o->pad, "zero_mask (D3P) or repeat_last (Diffusion Policy)")
+      ->default_val("zero_mask");
+  auto* out = cmd->add_option("-o,--output", o->out, "output dataset (.h5)");
+  auto* rl = cmd->add_option("--rlbench-dir", o->rlbench_dir,
+                             "write RLBench-style folders DIR/variation0/episodes/episodeN "
+                             "instead (successful demos only)");
+  out->excludes(rl);
+  cmd->add_flag("--json", o->json, "print a JSON summary");
+  cmd->callback([o] {
+    if (o->out.empty() && o->rlbench_dir.empty())
+      throw std::invalid_argument("sim demos: give -o OUT.h5 or --rlbench-dir DIR");
+    o->demo.init = sim::ParseInitMode(o->init);
+    o->demo.actions = sim::ParseActionConvention(o->actions);
+    o->demo.keep_failures = !o->drop_failures;
+    o->writer.pad_mode = dataset::ParsePadMode(o->pad);
+    Progress bar("sim demos");
+    o->demo.progress = bar.Fn();
+    const std::string target = o->out.empty() ? o->rlbench_dir : o->out;
+    sim::DemoSummary s = o->out.empty() ? sim::WriteRlbenchDemos(o->rlbench_dir, o->demo)
+                                        : sim::WriteDemos(o->out, o->demo, o->writer);
+    std::vector<int> sorted = s.lengths;
+    std::sort(sorted.begin(), sorted.end());
+    const int median = sorted.empty() ? 0 : sorted[sorted.size() / 2];
+    const int run = s.successes + s.failures;
+    const double rate = run ? double(s.successes) / run : 0.0;
+    if (o->json) {
+      std::cout << nlohmann::ordered_json{{"output", target},
+                                          {"format", o->out.empty() ? "rlbench" : "d3p"},
+                                          {"task", o->demo.task},
+                                          {"init", o->init},
+                                          {"episodes_run", run},
+                                          {"episodes_written", s.episodes},
+                                          {"successes", s.successes},
+                                          {"expert_success_rate", rate},
+                                          {"frames", s.frames},
+                                          {"lengths", s.lengths},
+                                          {"seconds", s.seconds},
+                                          {"seconds_per_episode", s.seconds / std::max(1, run)}}
+                       .dump(2)
+                << "\n";
+    } else {
+      std::printf("%s: %d episodes of %s (%s init), expert success %d/%d (%.1f%%), %lld frames, "
+                  "median length %d, %.1f s (%.2f s/episode)\n",
+                  target.c_str(), s.episodes, o->demo.task.c_str(), o->init.c_str(), s.successes,
+                  run, 100 * rate, static_cast<long long>(s.frames), median, s.seconds,
+                  s.seconds / std::max(1, run));
+    }
+  });
+}
+
+}  // namespace d3p::tools
