@@ -99,8 +99,9 @@ class RecordingSource : public Source {
       }
       return role[t];
     };
-    auto stamp_of = [&](const MessageView& msg, Wire w) {
-      if (!o_.use_header_stamps) return msg.log_time_ns;
+    // header.stamp when asked for, the type has a header and the stamp is set; else log time.
+    auto stamp_of = [&](const MessageView& msg, Wire w, const std::string& type) {
+      if (!o_.use_header_stamps || !HasHeader(type)) return msg.log_time_ns;
       int64_t s = DecodeHeaderStamp(msg.data, msg.size, w);
       return s != 0 ? s : msg.log_time_ns;
     };
@@ -132,7 +133,7 @@ class RecordingSource : public Source {
                 int64_t ordinal = r >= 0 && r < kJoints ? cam_count[r]++ : 0;
                 int64_t stamp = msg.log_time_ns;
                 try {
-                  stamp = stamp_of(msg, w);
+                  stamp = stamp_of(msg, w, type);
                   if (r >= 0 && r < kJoints) {
                     if (type == kImage) {
                       ValidateImage(DecodeImage(msg.data, msg.size, w));
@@ -273,7 +274,7 @@ class RecordingSource : public Source {
                       img = ConvertImage(DecodeCompressedImage(msg.data, msg.size, w), target);
                   } catch (const std::runtime_error& e) {
                     throw std::runtime_error(path_ + ": " + tm.name + ": message at " +
-                                             Stamp(stamp_of(msg, w)) + ": " + e.what());
+                                             Stamp(msg.log_time_ns) + " (log time): " + e.what());
                   }
                   dataset::CameraFrames& cf = ep.cameras[c];
                   if (cf.pixels.empty()) {

@@ -1,7 +1,11 @@
 // d3p ingest INPUT... -o OUT.h5: recordings and sim demos -> one dataset.
+#include <algorithm>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <sstream>
+
+#include <yaml-cpp/yaml.h>
 
 #include "ingest/ingest.h"
 #include "tools/cli.h"
@@ -18,6 +22,63 @@ std::vector<std::string> SplitList(const std::string& s) {
   return out;
 }
 
+// Reads a map file (schemas/ingest_map.md) into the options; flags given on the command line
+// win over the file. `given(flag)` says whether a flag was on the command line.
+void ApplyMapFile(const std::string& path, const std::function<bool(const char*)>& given,
+                  ingest::IngestOptions* in, std::string* action, std::string* stamps) {
+  YAML::Node m;
+  try {
+    m = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+  if (!m.IsMap()) throw std::invalid_argument(path + ": the map file must be a YAML mapping");
+  static const char* kKeys[] = {"cameras", "joints", "joint_names", "gripper_joints", "gripper",
+                                "action", "action_topic", "rate", "tolerance", "stamps",
+                                "image_size", "crop"};
+  for (const auto& kv : m) {
+    std::string k = kv.first.as<std::string>();
+    if (std::find(std::begin(kKeys), std::end(kKeys), k) == std::end(kKeys))
+      throw std::invalid_argument(path + ": unknown key '" + k + "'");
+  }
+  try {
+    ingest::Mapping& mp = in->mapping;
+    if (m["cameras"] && !given("--camera")) {
+      if (!m["cameras"].IsMap())
+        throw std::invalid_argument("'cameras' must map camera names to topics");
+      for (const auto& kv : m["cameras"])
+        mp.cameras.emplace_back(kv.first.as<std::string>(), kv.second.as<std::string>());
+    }
+    if (m["joints"] && !given("--joints")) mp.joints = m["joints"].as<std::string>();
+    if (m["joint_names"] && !given("--joint-names"))
+      mp.joint_names = m["joint_names"].as<std::vector<std::string>>();
+    if (m["gripper_joints"] && !given("--gripper-joints"))
+      mp.gripper_joints = m["gripper_joints"].as<std::vector<std::string>>();
+    if (m["gripper"] && !given("--gripper")) mp.gripper = m["gripper"].as<std::string>();
+    if (m["action"] && !given("--action")) *action = m["action"].as<std::string>();
+    if (m["action_topic"] && !given("--action-topic"))
+      mp.action_topic = m["action_topic"].as<std::string>();
+    if (m["rate"] && !given("--rate")) in->rate_hz = m["rate"].as<double>();
+    if (m["tolerance"] && !given("--tolerance")) in->tolerance_s = m["tolerance"].as<double>();
+    if (m["stamps"] && !given("--stamps")) *stamps = m["stamps"].as<std::string>();
+    if (m["image_size"] && !given("--image-size")) in->image_size = m["image_size"].as<int>();
+    if (m["crop"] && !given("--crop")) {
+      std::string c = m["crop"].as<std::string>();
+      if (c != "center" && c != "none")
+        throw std::invalid_argument("'crop' must be center or none, not '" + c + "'");
+      in->center_crop = c == "center";
+    }
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+  if (*action != "observed" && *action != "next" && *action != "command")
+    throw std::invalid_argument(path + ": 'action' must be observed, next or command");
+  if (*stamps != "header" && *stamps != "log")
+    throw std::invalid_argument(path + ": 'stamps' must be header or log");
+}
+
 }  // namespace
 
 void AddIngestCommand(CLI::App& app) {
@@ -25,7 +86,7 @@ void AddIngestCommand(CLI::App& app) {
     ingest::IngestOptions in;
     std::vector<std::string> cameras;
     std::string joint_names, gripper_joints, action = "observed", stamps = "header",
-                pad = "zero_mask", shard, report;
+                pad = "zero_mask", shard, report, map, crop = "none";
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -58,6 +119,11 @@ void AddIngestCommand(CLI::App& app) {
                   "max age of a camera frame at a tick, seconds")->default_val(0.1);
   cmd->add_option("--stamps", o->stamps, "header (header.stamp when set) or log (log time)")
       ->default_val("header")->check(CLI::IsMember({"header", "log"}));
+  cmd->add_option("--map", o->map,
+                  "YAML map file (schemas/ingest_map.md): cameras, joints, gripper, action, rate, "
+                  "...; flags on the command line win");
+  cmd->add_option("--crop", o->crop, "center: crop the centre square before resizing, or none")
+      ->default_val("none")->check(CLI::IsMember({"center", "none"}));
   cmd->add_option("--image-size", o->in.image_size, "square output side in pixels; 0 keeps size")
       ->default_val(128);
   cmd->add_option("--horizon", o->in.writer.horizon, "window offset h (frames)")->default_val(4);
@@ -71,16 +137,21 @@ void AddIngestCommand(CLI::App& app) {
   cmd->add_flag("--depth", o->in.depth, "RLBench: also decode depth");
   cmd->add_option("--report", o->report, "write the ingest report (rates, drops, skew) as JSON");
   cmd->add_flag("--json", o->json, "print the report as JSON");
-  cmd->callback([o] {
+  cmd->callback([o, cmd] {
     ingest::IngestOptions& in = o->in;
+    in.center_crop = o->crop == "center";
+    if (!o->map.empty())
+      ApplyMapFile(o->map, [cmd](const char* flag) { return cmd->count(flag) > 0; }, &in,
+                   &o->action, &o->stamps);
     for (const std::string& c : o->cameras) {
       size_t eq = c.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == c.size())
         throw std::invalid_argument("--camera '" + c + "' must be NAME=SOURCE");
       in.mapping.cameras.emplace_back(c.substr(0, eq), c.substr(eq + 1));
     }
-    in.mapping.joint_names = SplitList(o->joint_names);
-    in.mapping.gripper_joints = SplitList(o->gripper_joints);
+    if (cmd->count("--joint-names")) in.mapping.joint_names = SplitList(o->joint_names);
+    if (cmd->count("--gripper-joints"))
+      in.mapping.gripper_joints = SplitList(o->gripper_joints);
     in.mapping.action = o->action == "observed" ? ingest::ActionSource::kObservedState
                         : o->action == "next"   ? ingest::ActionSource::kNextState
                                                 : ingest::ActionSource::kCommandTopic;

@@ -54,7 +54,7 @@ with h5py.File(path, "r") as f:
         j = latest(wrist_stamps, tick)
         w = wrist[k].astype(int)
         got = int(round(w[..., 0].mean() / 8)) + 32 * int(round(w[..., 1].mean() / 8))
-        if got != j or abs(w[..., 2].mean() - 128) > 4 or w.std() > 3:
+        if got != j or abs(w[..., 2].mean() - 128) > 4 or w.reshape(-1, 3).std(axis=0).max() > 3:
             fail("frame %d (tick %d): wrist shows frame %d (mean %s), expected %d" %
                  (k, tick, got, w.mean(axis=(0, 1)), j))
         t = (tick - T0) / 1e9

@@ -4,8 +4,9 @@
 # bz2); d3p ingest turns each into a dataset that h5py checks frame by frame.
 # Usage: teleop.sh D3P TEST_SOURCE_DIR NPM_DIR WORK_DIR HDF5_PLUGIN_DIR
 set -euo pipefail
-d3p=$1 src=$2 npm=$3 work=$4
-export HDF5_PLUGIN_PATH=$5
+abs() { (cd "$(dirname "$1")" && echo "$PWD/$(basename "$1")"); }
+d3p=$(abs "$1") src=$(abs "$2") npm=$(abs "$3") work=$4
+export HDF5_PLUGIN_PATH=$(abs "$5")
 export NODE_PATH=$npm/node_modules
 j=$src/judges
 py=/usr/bin/python3
@@ -61,7 +62,8 @@ import h5py, json
 with h5py.File("all_j1.h5", "r") as f:
     src = [s.decode() if isinstance(s, bytes) else s for s in f["/episodes/source"][:]]
     assert src == ["teleop_zstd.mcap", "teleop_db3", "teleop_lz4.bag"], src
-    prov = json.loads(f["/meta"].attrs["provenance"] if "provenance" in f["/meta"].attrs else f["/meta/provenance"][()])
+    p = f["/meta/provenance"][0]
+    prov = json.loads(p.decode() if isinstance(p, bytes) else p)
     assert [i["path"] for i in prov["inputs"]] == ["teleop_zstd.mcap", "teleop_db3", "teleop_lz4.bag"], prov
     assert all(len(i["sha256"]) == 64 and i["bytes"] > 0 for i in prov["inputs"]), prov
 print("episodes in input order with provenance")
