@@ -37,12 +37,15 @@ void Dump(const std::string& dir, const std::string& preset) {
   std::vector<std::pair<std::string, torch::Tensor>> exp = {
       {"total", l.total.reshape({1})}, {"z", l.z}, {"eps_hat", l.eps_hat}};
   for (auto& [n, v] : l.terms) exp.emplace_back("term." + n, v.reshape({1}));
-  for (auto& [n, p] : model->named_parameters())
+  for (auto& item : model->named_parameters()) {
+    const std::string& n = item.key();
+    const torch::Tensor& p = item.value();
     if (p.grad().defined() &&
         (n.find("conv1.weight") != std::string::npos || n.rfind("unet.t1", 0) == 0 ||
          n.rfind("K.", 0) == 0 || n.rfind("latent_policy.first", 0) == 0 ||
          n.rfind("fc_act", 0) == 0 || n.rfind("decoder", 0) == 0))
       exp.emplace_back("grad." + n, p.grad());
+  }
   WriteTensorFile(exp, dir + "/expected.d3pt");
   std::ofstream(dir + "/config.yaml") << ConfigToYaml(c);
 }

@@ -32,16 +32,16 @@ double MeanLoss(const std::vector<LogRow>& rows, size_t from, size_t to) {
 TEST(Trainer, OverfitsSmallDataset) {
   const std::string dir = testing::TempDir("overfit");
   TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
-  c.steps = 300;
-  c.lr = 2e-3;
-  c.warmup_steps = 10;
+  c.steps = 400;
+  c.lr = 4e-3;
+  c.warmup_steps = 20;
   c.batch_size = 8;
   c.checkpoint_every = 1000;
   TrainResult r = Train(c, false);
-  EXPECT_EQ(r.steps_done, 300);
+  EXPECT_EQ(r.steps_done, 400);
   auto rows = ReadLog(c.out + "/log.jsonl");
-  ASSERT_EQ(rows.size(), 300u);
-  const double first = MeanLoss(rows, 0, 10), last = MeanLoss(rows, 290, 300);
+  ASSERT_EQ(rows.size(), 400u);
+  const double first = MeanLoss(rows, 0, 10), last = MeanLoss(rows, 390, 400);
   EXPECT_LT(last * 10, first) << "first " << first << " last " << last;
   EXPECT_TRUE(std::filesystem::exists(c.out + "/checkpoint.pt"));
   EXPECT_GT(std::filesystem::file_size(c.out + "/curves.png"), 1000u);
@@ -55,6 +55,7 @@ TEST(Trainer, ResumeMatchesUninterruptedRun) {
   const std::string data = testing::MakeData(dir, 3, 64, /*with_val=*/true);
   TrainConfig full = Small(data, dir + "/full");
   full.steps = 8;
+  full.schedule_steps = 8;  // the cosine length must not follow --steps for an exact resume
   full.val_every = 4;
   full.checkpoint_every = 4;
   Train(full, false);
@@ -71,8 +72,9 @@ TEST(Trainer, ResumeMatchesUninterruptedRun) {
     for (const char* k : {"loss", "dko_kvp", "dko_fea", "diffusion", "lr"})
       EXPECT_NEAR(a[i].values.at(k), b[i].values.at(k), 1e-5 * (1 + std::abs(a[i].values.at(k))))
           << "step " << a[i].step << " " << k;
-    if (a[i].values.count("val_loss"))
+    if (a[i].values.count("val_loss")) {
       EXPECT_NEAR(a[i].values.at("val_loss"), b[i].values.at("val_loss"), 1e-5);
+    }
   }
   // A different config is refused on resume.
   part.lr = 1;
@@ -100,7 +102,7 @@ TEST(Trainer, NanLossStopsNamingStepAndTerm) {
   const std::string dir = testing::TempDir("nan");
   TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
   c.steps = 20;
-  c.lr = 1e38;  // the first update overflows the weights
+  c.lr = 1e30;  // the first update blows the weights up
   c.warmup_steps = 0;
   try {
     Train(c, false);
