@@ -418,6 +418,7 @@ def main():
     if cmd == "pickle":
         write_pickle(a[1], int(a[2]), a[3])
     elif cmd == "pickles":  # DIR/p{2..5}_numpy{1,2}.pkl
+        os.makedirs(a[1], exist_ok=True)
         for proto in (2, 3, 4, 5):
             for names in ("numpy1", "numpy2"):
                 write_pickle(os.path.join(a[1], "p%d_%s.pkl" % (proto, names)), proto, names)

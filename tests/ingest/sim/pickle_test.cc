@@ -21,20 +21,19 @@ const Value& Get(const Value& o, const std::string& name) {
   return *v;
 }
 
-class PickleTest : public ::testing::TestWithParam<std::tuple<int, const char*>> {
+class PickleTest : public ::testing::TestWithParam<std::tuple<int, std::string>> {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    ASSERT_EQ(Fixture("pickles " + *dir_ / ""), 0);
+    dir_ = d3p::ingest::testing::CachedFixture("pickles", "all");
+    ASSERT_FALSE(dir_.empty());
   }
-  static void TearDownTestSuite() { delete dir_; }
-  static TempDir* dir_;
+  static std::string dir_;
 };
-TempDir* PickleTest::dir_ = nullptr;
+std::string PickleTest::dir_;
 
 TEST_P(PickleTest, ReadsDemoWrittenByPython) {
   auto [protocol, names] = GetParam();
-  std::string path = *dir_ / ("p" + std::to_string(protocol) + "_" + names + ".pkl");
+  std::string path = dir_ + "/p" + std::to_string(protocol) + "_" + names + ".pkl";
   ValuePtr root = LoadFile(path);
   ASSERT_EQ(root->kind, Kind::kObject);
   EXPECT_EQ(root->str, "rlbench.demo.Demo");
@@ -95,7 +94,12 @@ TEST_P(PickleTest, ReadsDemoWrittenByPython) {
 
 INSTANTIATE_TEST_SUITE_P(Protocols, PickleTest,
                          ::testing::Combine(::testing::Values(2, 3, 4, 5),
-                                            ::testing::Values("numpy1", "numpy2")));
+                                            ::testing::Values(std::string("numpy1"),
+                                                              std::string("numpy2"))),
+                         [](const auto& info) {
+                           return "protocol" + std::to_string(std::get<0>(info.param)) + "_" +
+                                  std::get<1>(info.param);
+                         });
 
 // Writes a pickle with an inline python expression.
 std::string PythonPickle(const TempDir& dir, const std::string& name, const std::string& code) {

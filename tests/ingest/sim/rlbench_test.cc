@@ -21,8 +21,8 @@ class RlbenchTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir();
-    root_ = *dir_ / "open_drawer";
-    ASSERT_EQ(Fixture("rlbench " + root_), 0);
+    root_ = testing::CachedFixture("rlbench", "open_drawer");
+    ASSERT_FALSE(root_.empty());
   }
   static void TearDownTestSuite() { delete dir_; }
   static TempDir* dir_;

@@ -33,6 +33,25 @@ inline int Fixture(const std::string& args) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128;
 }
 
+// A deterministic fixture folder generated once per build tree and fixtures.py version:
+// `fixtures.py KIND DIR/NAME` into a temp folder, then renamed into place (safe under ctest -j).
+// Returns DIR/NAME.
+inline std::string CachedFixture(const std::string& kind, const std::string& name) {
+  namespace fs = std::filesystem;
+  auto stamp = fs::last_write_time(D3P_SIM_FIXTURES).time_since_epoch().count();
+  std::string dir = std::string(D3P_BINARY_DIR) + "/test-fixtures/sim-" + kind + "-" +
+                    std::to_string(fs::file_size(D3P_SIM_FIXTURES)) + "-" + std::to_string(stamp);
+  if (fs::exists(dir + "/" + name)) return dir + "/" + name;
+  fs::create_directories(std::string(D3P_BINARY_DIR) + "/test-fixtures");
+  std::string tmpl = dir + ".tmp-XXXXXX";
+  std::string tmp = mkdtemp(tmpl.data());
+  if (Fixture(kind + " " + tmp + "/" + name) != 0) return "";
+  std::error_code ec;
+  fs::rename(tmp, dir, ec);  // another process may have won the race: use its copy
+  if (ec) fs::remove_all(tmp);
+  return dir + "/" + name;
+}
+
 inline IngestOptions Options(const std::string& input, const std::string& output, int size) {
   IngestOptions o;
   o.inputs = {input};
