@@ -18,6 +18,12 @@ void CheckExpected(const std::string& codec, uint64_t expected) {
 }
 
 void Zstd(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_t>* out) {
+  // A frame that records its size must agree before anything is allocated.
+  unsigned long long declared = ZSTD_getFrameContentSize(data, size);
+  if (declared == ZSTD_CONTENTSIZE_ERROR) throw std::runtime_error("zstd: not a zstd frame");
+  if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != expected)
+    throw std::runtime_error("zstd: frame holds " + std::to_string(declared) +
+                             " bytes, expected " + std::to_string(expected));
   out->resize(expected);
   size_t r = ZSTD_decompress(out->data(), expected, data, size);
   if (ZSTD_isError(r))
@@ -28,6 +34,10 @@ void Zstd(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8
 }
 
 void Lz4Frame(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_t>* out) {
+  // LZ4 cannot expand more than 255:1, so a larger declared size is corrupt.
+  if (expected > 255 * static_cast<uint64_t>(size) + 65536)
+    throw std::runtime_error("lz4: declared size " + std::to_string(expected) + " is impossible for " +
+                             std::to_string(size) + " compressed bytes");
   LZ4F_dctx* ctx = nullptr;
   if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
     throw std::runtime_error("lz4: cannot create a decompression context");

@@ -84,7 +84,7 @@ void ValidateImage(const ImageMsg& m) {
                              std::to_string(need));
 }
 
-RgbImage ConvertImage(const ImageMsg& m, const ImageTarget& t) {
+static RgbImage ConvertRaw(const ImageMsg& m, const ImageTarget& t) {
   ValidateImage(m);
   Layout l = LayoutOf(m.encoding);
   cv::Mat src(static_cast<int>(m.height), static_cast<int>(m.width), l.cv_type,
@@ -154,7 +154,7 @@ int DecodeFlagFor(int w, int h, const ImageTarget& t) {
   return cv::IMREAD_COLOR;
 }
 
-RgbImage ConvertImage(const CompressedImageMsg& m, const ImageTarget& t) {
+static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget& t) {
   const uint8_t* d = m.data;
   size_t n = m.size;
   bool depth = m.format.find("compressedDepth") != std::string::npos;
@@ -188,6 +188,24 @@ RgbImage ConvertImage(const CompressedImageMsg& m, const ImageTarget& t) {
                              std::to_string(n) + " bytes)");
   cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
   return Finish(img, t);
+}
+
+// OpenCV reports failures as cv::Exception; callers see std::runtime_error like every other
+// data defect.
+RgbImage ConvertImage(const ImageMsg& m, const ImageTarget& t) {
+  try {
+    return ConvertRaw(m, t);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error("OpenCV cannot convert the " + m.encoding + " image: " + e.what());
+  }
+}
+
+RgbImage ConvertImage(const CompressedImageMsg& m, const ImageTarget& t) {
+  try {
+    return ConvertCompressed(m, t);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error("OpenCV cannot decode the compressed image: " + std::string(e.what()));
+  }
 }
 
 }  // namespace d3p::ingest::internal

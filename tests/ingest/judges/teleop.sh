@@ -16,12 +16,18 @@ $py "$j/teleop_gen.py" plan.json
 node "$j/teleop_ros2.cjs" plan.json teleop_zstd.mcap zstd blobs.json
 node "$j/teleop_ros2.cjs" plan.json teleop_lz4.mcap lz4
 $py "$j/teleop_db3.py" blobs.json teleop_db3
+node "$j/zstd_tool.cjs" blobs blobs.json blobs_zstd.json
+$py "$j/teleop_db3.py" blobs_zstd.json teleop_db3_msgzstd message
+$py "$j/teleop_db3.py" blobs.json teleop_db3_filezstd file
+$py "$j/teleop_db3.py" blobs.json teleop_db3_schema1 schema1
+for f in teleop_db3_filezstd/*.db3; do node "$j/zstd_tool.cjs" file "$f" "$f.zstd" && rm "$f"; done
 $py "$j/teleop_ros1.py" plan.json teleop_lz4.bag lz4
 $py "$j/teleop_ros1.py" plan.json teleop_bz2.bag bz2
 
 map=(--camera front=/cam_front/image_raw --camera wrist=/cam_wrist/image_raw/compressed
      --joints /joint_states --gripper-joints finger_l,finger_r --rate 10 --image-size 32)
-for rec in teleop_zstd.mcap teleop_lz4.mcap teleop_db3 teleop_lz4.bag teleop_bz2.bag; do
+for rec in teleop_zstd.mcap teleop_lz4.mcap teleop_db3 teleop_db3_msgzstd teleop_db3_filezstd teleop_db3_schema1 \
+           teleop_lz4.bag teleop_bz2.bag; do
   "$d3p" ingest "$rec" -o "$rec.h5" "${map[@]}" --report "$rec.report.json"
   $py "$j/check_teleop.py" "$rec.h5" plan.json 1 "$rec.report.json"
 done
