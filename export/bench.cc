@@ -1,0 +1,91 @@
+// `d3p bench infer`: per-query latency by part (paper Table IV), batched vs the authors'
+// sequential passes on the same seeded model, in the same run, queries interleaved.
+#include <algorithm>
+#include <random>
+#include <stdexcept>
+
+#include "export/internal.h"
+
+namespace d3p::export_ {
+namespace {
+
+ActTimings Median(const std::vector<ActTimings>& v) {
+  ActTimings m;
+  auto med = [&](double ActTimings::*f) {
+    std::vector<double> x;
+    for (const auto& t : v) x.push_back(t.*f);
+    std::sort(x.begin(), x.end());
+    return x.size() % 2 ? x[x.size() / 2] : 0.5 * (x[x.size() / 2 - 1] + x[x.size() / 2]);
+  };
+  for (auto f : {&ActTimings::encoder_ms, &ActTimings::dko_ms, &ActTimings::fusion_ms,
+                 &ActTimings::sampling_ms, &ActTimings::test_loss_ms, &ActTimings::aggregation_ms,
+                 &ActTimings::total_ms})
+    m.*f = med(f);
+  return m;
+}
+
+}  // namespace
+
+std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
+  if (o.queries < 1) throw std::invalid_argument("bench infer: --queries must be >= 1");
+  const std::vector<std::string> known = train::PresetNames();
+  std::vector<BenchInferRow> rows;
+  for (const std::string& name : o.presets) {
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw std::invalid_argument("bench infer: unknown preset '" + name + "'");
+    train::TrainConfig c = train::LoadPreset(name);
+    const int dq = 8, da = 8, chunk = 16;
+    internal::LoadedBundle lb;
+    lb.config = c;
+    BundleInfo& b = lb.info;
+    b.system = c.branches;
+    b.cameras = c.cameras;
+    b.image_size = c.image_size;
+    b.qpos_dim = dq;
+    b.action_dim = da;
+    b.horizon = 4;
+    b.chunk = chunk;
+    b.diffusion_steps = c.diffusion_steps;
+    b.qpos_center.assign(dq, 0.f);
+    b.qpos_range.assign(dq, 1.f);
+    b.action_center.assign(da, 0.f);
+    b.action_range.assign(da, 1.f);
+    lb.model = train::internal::BuildPolicy(c, dq, da, c.seed);
+    BenchInferRow row;
+    row.preset = name;
+    for (const auto& p : lb.model->parameters()) row.parameters += p.numel();
+    PolicyOptions po;
+    po.device = o.device;
+    po.threads = o.threads;
+    po.sampling_steps = o.sampling_steps;
+    row.sampling_steps = o.sampling_steps > 0 ? o.sampling_steps : c.diffusion_steps;
+    Policy batched = internal::MakePolicy(lb, po);  // shares the module with `lb`
+    po.batched = false;
+    Policy sequential = internal::MakePolicy(lb, po);
+    std::mt19937 rng(7);
+    Observation obs;
+    for (const auto& cam : c.cameras) {
+      CameraImage im{cam, c.image_size, c.image_size, {}};
+      im.pixels.resize(size_t(c.image_size) * c.image_size * 3);
+      for (auto& px : im.pixels) px = static_cast<uint8_t>(rng() & 0xff);
+      obs.cameras.push_back(std::move(im));
+    }
+    for (int d = 0; d < dq; ++d) obs.qpos.push_back(std::uniform_real_distribution<float>(-1, 1)(rng));
+    for (int i = 0; i < o.warmup; ++i) {
+      batched.Act(obs);
+      sequential.Act(obs);
+    }
+    std::vector<ActTimings> tb, ts;
+    for (int i = 0; i < o.queries; ++i) {  // interleaved, so drift hits both sides alike
+      tb.push_back(batched.Act(obs).timings);
+      ts.push_back(sequential.Act(obs).timings);
+    }
+    row.batched = Median(tb);
+    row.sequential = Median(ts);
+    row.ratio = row.batched.total_ms / row.sequential.total_ms;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace d3p::export_

@@ -1,0 +1,355 @@
+// The bundle (schemas/bundle_v1.md): export from a run, bundle.json, loading the weights.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "dataset/dataset.h"
+#include "export/internal.h"
+
+namespace d3p::export_ {
+namespace fs = std::filesystem;
+using internal::Tensor;
+
+namespace {
+
+constexpr const char* kWeights = "weights.safetensors";
+constexpr const char* kConfig = "config.yaml";
+constexpr const char* kJson = "bundle.json";
+
+void FsyncPath(const std::string& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  if (fd < 0) throw std::runtime_error(path + ": cannot open to fsync");
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0 && !directory) throw std::runtime_error(path + ": fsync failed");
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (!f) throw std::runtime_error(path + ": cannot create");
+  f << text;
+  f.flush();
+  if (!f) throw std::runtime_error(path + ": write failed (disk full?)");
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot read (not a d3p bundle?)");
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string Shape(const std::vector<int64_t>& s) {
+  std::string out = "[";
+  for (size_t i = 0; i < s.size(); ++i) out += (i ? ", " : "") + std::to_string(s[i]);
+  return out + "]";
+}
+
+template <typename T>
+T Field(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key)) throw std::runtime_error(where + ": missing field '" + key + "'");
+  try {
+    return j.at(key).get<T>();
+  } catch (const std::exception&) {
+    throw std::runtime_error(where + ": field '" + key + "' has the wrong type: " +
+                             j.at(key).dump().substr(0, 80));
+  }
+}
+
+}  // namespace
+
+BundleInfo ReadBundleInfo(const std::string& bundle) {
+  const std::string where = (fs::path(bundle) / kJson).string();
+  if (!fs::is_directory(bundle))
+    throw std::runtime_error(bundle + ": not a bundle folder (d3p export RUN -o BUNDLE makes one)");
+  nlohmann::json j = nlohmann::json::parse(ReadText(where), nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    throw std::runtime_error(where + ": not JSON (truncated or damaged bundle)");
+  if (j.value("format", "") != "d3p-bundle")
+    throw std::runtime_error(where + ": format is '" + j.value("format", "") +
+                             "', expected 'd3p-bundle'");
+  BundleInfo b;
+  b.path = bundle;
+  b.format_version = Field<int>(j, "format_version", where);
+  if (b.format_version > kBundleFormatVersion || b.format_version < 1)
+    throw std::runtime_error(where + ": format_version " + std::to_string(b.format_version) +
+                             " is not readable by this build (reads 1.." +
+                             std::to_string(kBundleFormatVersion) + "; " +
+                             j.value("created_by", std::string("unknown writer")) + ")");
+  b.created_by = Field<std::string>(j, "created_by", where);
+  b.system = Field<std::string>(j, "system", where);
+  b.cameras = Field<std::vector<std::string>>(j, "cameras", where);
+  b.image_size = Field<int>(j, "image_size", where);
+  b.qpos_dim = Field<int>(j, "qpos_dim", where);
+  b.action_dim = Field<int>(j, "action_dim", where);
+  b.horizon = Field<int>(j, "horizon", where);
+  b.chunk = Field<int>(j, "chunk", where);
+  b.diffusion_steps = Field<int>(j, "diffusion_steps", where);
+  b.fps = Field<double>(j, "fps", where);
+  const auto norm = Field<nlohmann::json>(j, "normalization", where);
+  const auto q = Field<nlohmann::json>(norm, "qpos", where + " normalization");
+  const auto a = Field<nlohmann::json>(norm, "action", where + " normalization");
+  b.qpos_center = Field<std::vector<float>>(q, "center", where + " normalization.qpos");
+  b.qpos_range = Field<std::vector<float>>(q, "range", where + " normalization.qpos");
+  b.action_center = Field<std::vector<float>>(a, "center", where + " normalization.action");
+  b.action_range = Field<std::vector<float>>(a, "range", where + " normalization.action");
+  const auto prov = Field<nlohmann::json>(j, "provenance", where);
+  b.dataset = Field<std::string>(prov, "dataset", where + " provenance");
+  b.dataset_fingerprint = Field<std::string>(prov, "dataset_fingerprint", where + " provenance");
+  b.train_step = Field<int64_t>(prov, "train_step", where + " provenance");
+  const auto w = Field<nlohmann::json>(j, "weights", where);
+  b.parameters = Field<int64_t>(w, "values", where + " weights");
+  if (j.contains("onnx"))
+    for (const char* k : {"encoder", "denoiser"})
+      b.onnx.push_back(Field<std::string>(j["onnx"], k, where + " onnx"));
+  if (b.system != "dual" && b.system != "fused" && b.system != "visual")
+    throw std::runtime_error(where + ": system '" + b.system + "' is not dual, fused or visual");
+  if (b.cameras.empty()) throw std::runtime_error(where + ": no cameras");
+  auto positive = [&](const char* k, int v) {
+    if (v < 1) throw std::runtime_error(where + ": " + k + " is " + std::to_string(v));
+  };
+  positive("image_size", b.image_size);
+  positive("qpos_dim", b.qpos_dim);
+  positive("action_dim", b.action_dim);
+  positive("horizon", b.horizon);
+  positive("chunk", b.chunk);
+  positive("diffusion_steps", b.diffusion_steps);
+  if (b.horizon > b.chunk)
+    throw std::runtime_error(where + ": horizon " + std::to_string(b.horizon) +
+                             " exceeds chunk " + std::to_string(b.chunk));
+  auto sized = [&](const char* k, const std::vector<float>& v, int n) {
+    if (static_cast<int>(v.size()) != n)
+      throw std::runtime_error(where + ": normalization " + k + " has " +
+                               std::to_string(v.size()) + " values, expected " + std::to_string(n));
+    for (float x : v)
+      if (!std::isfinite(x)) throw std::runtime_error(where + ": normalization " + k + " is not finite");
+  };
+  sized("qpos.center", b.qpos_center, b.qpos_dim);
+  sized("qpos.range", b.qpos_range, b.qpos_dim);
+  sized("action.center", b.action_center, b.action_dim);
+  sized("action.range", b.action_range, b.action_dim);
+  for (float r : b.action_range)
+    if (r == 0) throw std::runtime_error(where + ": normalization action.range has a zero");
+  for (float r : b.qpos_range)
+    if (r == 0) throw std::runtime_error(where + ": normalization qpos.range has a zero");
+  b.config_yaml = ReadText((fs::path(bundle) / kConfig).string());
+  return b;
+}
+
+namespace internal {
+
+std::vector<Tensor> ModelTensors(train::internal::Policy& model) {
+  std::vector<Tensor> out;
+  for (const auto& [name, t] : train::internal::NamedTensors(*model)) {
+    auto f = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
+    Tensor x;
+    x.name = name;
+    x.dtype = "F32";
+    x.shape = f.sizes().vec();
+    x.data.resize(size_t(f.numel()) * 4);
+    std::memcpy(x.data.data(), f.data_ptr<float>(), x.data.size());
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
+LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
+  LoadedBundle lb;
+  lb.info = ReadBundleInfo(bundle);
+  const std::string cfg_path = (fs::path(bundle) / kConfig).string();
+  train::ApplyYaml(lb.info.config_yaml, cfg_path, &lb.config);
+  if (lb.config.cameras != lb.info.cameras || lb.config.image_size != lb.info.image_size ||
+      lb.config.diffusion_steps != lb.info.diffusion_steps || lb.config.branches != lb.info.system)
+    throw std::runtime_error(cfg_path + ": cameras, image_size, diffusion_steps or branches "
+                             "disagree with bundle.json");
+  const std::string wpath = (fs::path(bundle) / kWeights).string();
+  std::map<std::string, std::string> meta;
+  std::vector<Tensor> file = ReadSafetensors(wpath, &meta);
+  if (meta["format"] != "d3p-bundle-weights")
+    throw std::runtime_error(wpath + ": metadata format is '" + meta["format"] +
+                             "', expected 'd3p-bundle-weights'");
+  std::map<std::string, const Tensor*> by_name;
+  for (const Tensor& t : file) by_name[t.name] = &t;
+  lb.model = train::internal::BuildPolicy(lb.config, lb.info.qpos_dim, lb.info.action_dim,
+                                          lb.config.seed);
+  torch::NoGradGuard ng;
+  size_t used = 0;
+  for (auto& [name, t] : train::internal::NamedTensors(*lb.model)) {
+    auto it = by_name.find(name);
+    if (it == by_name.end())
+      throw std::runtime_error(wpath + ": tensor '" + name + "' that the config's model needs "
+                               "is missing");
+    const Tensor& src = *it->second;
+    if (src.dtype != "F32")
+      throw std::runtime_error(wpath + ": tensor '" + name + "' is " + src.dtype + ", expected F32");
+    if (src.shape != t.sizes().vec())
+      throw std::runtime_error(wpath + ": tensor '" + name + "' has shape " + Shape(src.shape) +
+                               " but the config's model needs " + Shape(t.sizes().vec()));
+    auto cpu = torch::from_blob(const_cast<uint8_t*>(src.data.data()), t.sizes(), torch::kFloat);
+    t.copy_(cpu);
+    ++used;
+  }
+  if (used != file.size()) {
+    std::set<std::string> names;
+    for (auto& [name, t] : train::internal::NamedTensors(*lb.model)) names.insert(name);
+    for (const Tensor& t : file)
+      if (!names.count(t.name))
+        throw std::runtime_error(wpath + ": tensor '" + t.name + "' is not part of the config's "
+                                 "model (weights from another architecture?)");
+  }
+  lb.model->to(device);
+  lb.model->eval();
+  return lb;
+}
+
+}  // namespace internal
+
+namespace {
+
+// h and fps from the dataset the run was trained on (when it is there and is the same data).
+void DatasetFacts(const ExportOptions& o, const train::internal::LoadedRun& run,
+                  BundleInfo* b, std::string* source) {
+  std::string path = o.dataset.empty() ? run.config.data : o.dataset;
+  const bool explicit_data = !o.dataset.empty();
+  if (path.empty() || !fs::exists(path)) {
+    if (explicit_data) throw std::invalid_argument("--dataset " + path + ": no such file");
+    b->horizon = o.horizon > 0 ? o.horizon : 4;
+    *source = o.horizon > 0 ? "--horizon" : "default (4): training dataset " + path + " not found";
+    return;
+  }
+  train::TrainConfig c = run.config;
+  c.data = path;
+  const train::internal::DataSource src = train::internal::OpenData(c);
+  if (src.fingerprint != run.state.fingerprint)
+    throw std::invalid_argument(path + ": dataset fingerprint " + src.fingerprint +
+                                " differs from the run's " + run.state.fingerprint +
+                                " (not the data it was trained on); pass --dataset with the "
+                                "training data, or --horizon");
+  const dataset::DatasetInfo info = dataset::ReadInfo(path);
+  b->fps = info.fps;
+  b->horizon = o.horizon > 0 ? o.horizon : info.horizon;
+  *source = o.horizon > 0 ? "--horizon" : "dataset " + path;
+}
+
+}  // namespace
+
+ExportResult ExportBundle(const ExportOptions& o) {
+  if (o.run.empty()) throw std::invalid_argument("export: no run folder given");
+  if (o.out.empty()) throw std::invalid_argument("export: no output bundle given (-o)");
+  if (o.horizon < 0) throw std::invalid_argument("--horizon must be >= 1");
+  const fs::path out(o.out);
+  if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
+    throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
+  train::internal::LoadedRun run = train::internal::LoadRun(o.run);
+
+  ExportResult r;
+  BundleInfo& b = r.info;
+  b.path = o.out;
+  b.format_version = kBundleFormatVersion;
+  b.created_by = dataset::Version();
+  b.system = run.config.branches;
+  b.cameras = run.config.cameras;
+  b.image_size = run.config.image_size;
+  b.qpos_dim = run.state.qpos_dim;
+  b.action_dim = run.state.action_dim;
+  b.chunk = run.state.chunk;
+  b.diffusion_steps = run.config.diffusion_steps;
+  b.qpos_center = run.state.qpos_norm.center;
+  b.qpos_range = run.state.qpos_norm.range;
+  b.action_center = run.state.action_norm.center;
+  b.action_range = run.state.action_norm.range;
+  b.config_yaml = train::ConfigToYaml(run.config);
+  b.dataset = run.config.data;
+  b.dataset_fingerprint = run.state.fingerprint;
+  b.train_step = run.state.step;
+  DatasetFacts(o, run, &b, &r.horizon_source);
+  if (b.horizon > b.chunk)
+    throw std::invalid_argument("--horizon " + std::to_string(b.horizon) + " exceeds the chunk " +
+                                std::to_string(b.chunk));
+
+  const fs::path tmp = o.out + ".partial";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    std::vector<Tensor> tensors = internal::ModelTensors(run.ema);
+    int64_t values = 0;
+    for (const Tensor& t : tensors) values += int64_t(t.data.size() / 4);
+    const int64_t count = static_cast<int64_t>(tensors.size());
+    b.parameters = values;
+    internal::WriteSafetensors((tmp / kWeights).string(), tensors,
+                               {{"format", "d3p-bundle-weights"}, {"format_version", "1"},
+                                {"created_by", b.created_by}});
+    tensors.clear();
+    WriteText((tmp / kConfig).string(), b.config_yaml);
+    nlohmann::ordered_json j;
+    j["format"] = "d3p-bundle";
+    j["format_version"] = b.format_version;
+    j["created_by"] = b.created_by;
+    j["system"] = b.system;
+    j["cameras"] = b.cameras;
+    j["image_size"] = b.image_size;
+    j["qpos_dim"] = b.qpos_dim;
+    j["action_dim"] = b.action_dim;
+    j["horizon"] = b.horizon;
+    j["chunk"] = b.chunk;
+    j["diffusion_steps"] = b.diffusion_steps;
+    j["fps"] = b.fps;
+    j["normalization"] = {{"rule", "x_n = (x - center) / range"},
+                          {"qpos", {{"center", b.qpos_center}, {"range", b.qpos_range}}},
+                          {"action", {{"center", b.action_center}, {"range", b.action_range}}}};
+    j["weights"] = {{"file", kWeights}, {"dtype", "F32"}, {"tensors", count},
+                    {"values", b.parameters}, {"ema", true}};
+    j["config"] = kConfig;
+    j["provenance"] = {{"dataset", b.dataset},
+                       {"dataset_fingerprint", b.dataset_fingerprint},
+                       {"train_step", b.train_step},
+                       {"ema_updates", run.state.ema_updates},
+                       {"run", o.run},
+                       {"horizon_source", r.horizon_source},
+                       {"d3p_version", b.created_by}};
+    if (o.onnx) {
+      internal::LoadedBundle lb;
+      lb.info = b;
+      lb.config = run.config;
+      lb.model = run.ema;
+      b.onnx = internal::WriteOnnx(lb, tmp.string());
+      j["onnx"] = {{"encoder", b.onnx[0]}, {"denoiser", b.onnx[1]}, {"opset", 17},
+                   {"encoder_inputs", {"images [N, V, 3, S, S] float in [0, 1]",
+                                       "qpos [N, Dq] raw (normalised inside)"}},
+                   {"denoiser_inputs", {"x [B, l, Da]", "k [B] int64", "cond [B, C]"}}};
+    }
+    WriteText((tmp / kJson).string(), j.dump(2) + "\n");
+    for (const auto& e : fs::directory_iterator(tmp)) {
+      FsyncPath(e.path().string(), false);
+      r.files.emplace_back(e.path().filename().string(), int64_t(fs::file_size(e.path())));
+    }
+    std::sort(r.files.begin(), r.files.end());
+    FsyncPath(tmp.string(), true);
+    // Swap the new folder in: the old bundle (if any) moves aside first, then goes.
+    const fs::path old = o.out + ".old.partial";
+    fs::remove_all(old);
+    if (fs::exists(out)) fs::rename(out, old);
+    fs::rename(tmp, out);
+    fs::remove_all(old);
+    const fs::path parent = fs::absolute(out).parent_path();
+    FsyncPath(parent.string(), true);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+  return r;
+}
+
+}  // namespace d3p::export_

@@ -1,0 +1,75 @@
+// Internal (LibTorch): the loaded bundle, the DDPM sampler of inference and the pieces of Alg. 2
+// that Policy, the bench and the tests share. Shapes: B batch, l chunk, Da action dims.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "export/export.h"
+#include "export/runtime_math.h"
+#include "train/model.h"
+
+namespace d3p::export_::internal {
+
+// A bundle in memory: its description, the config and the EMA model in eval mode.
+struct LoadedBundle {
+  BundleInfo info;
+  train::TrainConfig config;
+  train::internal::Policy model{nullptr};
+};
+// Reads bundle.json and weights.safetensors into a freshly built model on `device`.
+LoadedBundle LoadBundle(const std::string& bundle, torch::Device device);
+
+// The tensors of the weight file: NamedTensors of the model, float32, names as in the module.
+std::vector<Tensor> ModelTensors(train::internal::Policy& model);
+
+// Timesteps of the reverse process with `steps` of K training steps: K-1, ..., 0 for steps = K;
+// else diffusers' "leading" spacing: t_i = i * (K / steps) for i = steps-1 .. 0. Throws
+// std::invalid_argument for steps outside [1, K].
+std::vector<int> SamplingTimesteps(int train_steps, int steps);
+
+// diffusers DDPMScheduler.step (epsilon prediction, clip_sample, fixed_small) from t to
+// prev_t (< 0: alpha_prod_prev = 1). `noise` [B, l, Da] is used only when t > 0.
+torch::Tensor DdpmStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t, int prev_t,
+                       const train::NoiseSchedule& s, const torch::Tensor& noise);
+
+// The random draws of one query, made on the CPU from a seeded generator.
+struct QueryDraws {
+  torch::Tensor x_init;   // [B, l, Da] x_K ~ N(0, I)
+  torch::Tensor step;     // [T, B, l, Da] the noise of each reverse step
+  torch::Tensor k;        // [B, n] test-time steps in [0, K)
+  torch::Tensor eps;      // [B, n, l, Da] test-time noise
+};
+QueryDraws MakeQueryDraws(at::Generator& gen, int branches, int steps, int chunk, int action_dim,
+                          int test_samples, int train_steps);
+
+// Reverse diffusion of B chunks with conditions `cond` [B, C] in one batched loop.
+torch::Tensor SampleBatched(train::internal::Policy& model, const torch::Tensor& cond,
+                            const QueryDraws& d, const std::vector<int>& timesteps,
+                            const train::NoiseSchedule& s);
+// The same as B separate loops of batch 1 (the authors' code).
+torch::Tensor SampleSequential(train::internal::Policy& model, const torch::Tensor& cond,
+                               const QueryDraws& d, const std::vector<int>& timesteps,
+                               const train::NoiseSchedule& s);
+// Test-time loss (reference §6.2) of each chunk a_hat [B, l, Da] under its condition: mean
+// over the n draws, positions and dims of (eps_hat(sqrt(ab_k) a + sqrt(1-ab_k) eps, k, c) -
+// eps)^2. `batched`: one denoiser call on B*n rows; else one call of n rows per branch. -> [B]
+torch::Tensor TestTimeLoss(train::internal::Policy& model, const torch::Tensor& a_hat,
+                           const torch::Tensor& cond, const QueryDraws& d,
+                           const torch::Tensor& alphas_cumprod, bool batched);
+
+// Images of an observation in bundle camera order, resized (bilinear, pixel centres, as the
+// training loader) to S and scaled to [0, 1]: [1, V, 3, S, S]. Throws std::invalid_argument.
+torch::Tensor ObservationImages(const Observation& obs, const BundleInfo& info);
+
+// Builds the Policy runtime around an in-memory bundle (the bench uses seeded models).
+Policy MakePolicy(LoadedBundle bundle, const PolicyOptions& options);
+
+// ONNX graphs of the encoder (images [N, V, 3, S, S] in [0, 1] + raw qpos [N, Dq] -> z, f_f,
+// f_u) and of one denoiser call (x [B, l, Da], k [B] int64, cond [B, C] -> eps [B, l, Da]),
+// opset 17, weights as initializers. Writes DIR/encoder.onnx and DIR/denoiser.onnx.
+std::vector<std::string> WriteOnnx(const LoadedBundle& bundle, const std::string& dir);
+
+}  // namespace d3p::export_::internal

@@ -1,0 +1,245 @@
+// The Policy runtime: one query of Alg. 2 (reference §6.1-6.4).
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/cuda.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "export/internal.h"
+
+namespace d3p::export_ {
+using namespace internal;
+
+struct Policy::Impl {
+  LoadedBundle b;
+  PolicyOptions o;
+  torch::Device device{torch::kCPU};
+  train::NoiseSchedule schedule;
+  torch::Tensor alphas_cumprod;  // [K] on the device
+  std::vector<int> timesteps;
+  std::vector<int> sampled;      // branch ids sampled per query (0 visual, 1 fused)
+  std::unique_ptr<Aggregator> aggregator;
+  at::Generator gen;
+  int horizon = 0, window = 0, order = 0;
+  bool first = true;
+  std::vector<float> last_row;   // [Da] raw last row of the previous plan
+};
+
+namespace {
+
+double Ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+std::vector<float> ToVector(const torch::Tensor& t) {
+  auto c = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
+  auto p = std::make_unique<Policy::Impl>();
+  const BundleInfo& info = b.info;
+  p->o = o;
+  if (o.device == "cuda") {
+    if (!torch::cuda::is_available())
+      throw std::invalid_argument("device 'cuda': this LibTorch build has no CUDA device");
+    p->device = torch::Device(torch::kCUDA);
+  } else if (o.device != "cpu") {
+    throw std::invalid_argument("device '" + o.device + "': expected cpu or cuda");
+  }
+  if (o.threads > 0) torch::set_num_threads(o.threads);
+  // Branches.
+  std::string mode = o.branches == "auto" ? info.system : o.branches;
+  if (mode != "dual" && mode != "visual" && mode != "fused")
+    throw std::invalid_argument("branches '" + o.branches + "': expected auto, dual, visual or fused");
+  if (info.system != "dual" && mode != info.system)
+    throw std::invalid_argument("branches '" + mode + "': the bundle's system is '" + info.system +
+                                "' (one branch only)");
+  if (mode == "dual") p->sampled = {0, 1};
+  else if (mode == "visual") p->sampled = {0};
+  else p->sampled = {1};
+  // Aggregation.
+  AggregatorOptions ao;
+  ao.chunk = info.chunk;
+  p->horizon = o.horizon > 0 ? o.horizon : info.horizon;
+  if (o.horizon < 0 || p->horizon > info.chunk)
+    throw std::invalid_argument("horizon " + std::to_string(o.horizon) + ": expected 1.." +
+                                std::to_string(info.chunk) + " (0 = the bundle's)");
+  ao.horizon = p->horizon;
+  ao.branches = static_cast<int>(p->sampled.size());
+  ao.eta = o.eta;
+  if (o.aggregation == "authors") {
+    ao.rule = AggregationRule::kAuthors;
+  } else if (o.aggregation == "lowest_loss") {
+    ao.rule = AggregationRule::kLowestLoss;
+  } else if (o.aggregation == "newest") {
+    if (ao.branches != 1)
+      throw std::invalid_argument("aggregation 'newest' needs one branch (branches visual or "
+                                  "fused); with two use 'lowest_loss' ('rp. Aggr.')");
+    ao.rule = AggregationRule::kBranch0;
+  } else {
+    throw std::invalid_argument("aggregation '" + o.aggregation +
+                                "': expected authors, lowest_loss or newest");
+  }
+  p->aggregator = std::make_unique<Aggregator>(ao, info.action_dim);
+  // Sampling.
+  const int steps = o.sampling_steps > 0 ? o.sampling_steps : info.diffusion_steps;
+  p->timesteps = SamplingTimesteps(info.diffusion_steps, steps);
+  if (o.test_samples < 1)
+    throw std::invalid_argument("test_samples must be >= 1, got " + std::to_string(o.test_samples));
+  p->schedule = train::MakeNoiseSchedule(info.diffusion_steps);
+  p->alphas_cumprod =
+      torch::tensor(std::vector<float>(p->schedule.alphas_cumprod.begin(),
+                                       p->schedule.alphas_cumprod.end()))
+          .to(p->device);
+  // Smoothing.
+  p->window = o.smooth_window;
+  p->order = o.smooth_order;
+  if (p->window < 0) {
+    p->window = p->horizon / 2 + 1;
+    if (p->window % 2 == 0) --p->window;
+  } else if (p->window > 1 && p->window % 2 == 0) {
+    throw std::invalid_argument("smooth_window " + std::to_string(p->window) + " must be odd");
+  }
+  if (p->window > 1 && (p->order < 0 || p->order >= p->window))
+    throw std::invalid_argument("smooth_order " + std::to_string(p->order) + " must be in [0, " +
+                                std::to_string(p->window) + ")");
+  p->b = std::move(b);
+  if (p->b.model->parameters().front().device() != p->device) p->b.model->to(p->device);
+  p->b.model->eval();
+  p->gen = at::make_generator<at::CPUGeneratorImpl>(o.seed);
+  return p;
+}
+
+}  // namespace
+
+Policy internal::MakePolicy(LoadedBundle bundle, const PolicyOptions& options) {
+  return Policy(MakeImpl(std::move(bundle), options));
+}
+
+Policy::Policy(const std::string& bundle, const PolicyOptions& options) {
+  const torch::Device dev = options.device == "cuda" ? torch::Device(torch::kCUDA) : torch::kCPU;
+  if (options.device == "cuda" && !torch::cuda::is_available())
+    throw std::invalid_argument("device 'cuda': this LibTorch build has no CUDA device");
+  impl_ = MakeImpl(LoadBundle(bundle, dev), options);
+}
+Policy::Policy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Policy::Policy(Policy&&) noexcept = default;
+Policy& Policy::operator=(Policy&&) noexcept = default;
+Policy::~Policy() = default;
+
+const BundleInfo& Policy::info() const { return impl_->b.info; }
+const PolicyOptions& Policy::options() const { return impl_->o; }
+
+void Policy::Reset() {
+  impl_->aggregator->Reset();
+  impl_->first = true;
+  impl_->last_row.clear();
+  impl_->gen = at::make_generator<at::CPUGeneratorImpl>(impl_->o.seed);
+}
+
+ActResult Policy::Act(const Observation& obs) {
+  Impl& p = *impl_;
+  const BundleInfo& info = p.b.info;
+  auto& model = p.b.model;
+  const int l = info.chunk, da = info.action_dim, nb = static_cast<int>(p.sampled.size());
+  const bool cuda = p.device.is_cuda();
+  auto now = [cuda] {
+    if (cuda) torch::cuda::synchronize();
+    return std::chrono::steady_clock::now();
+  };
+  // Check everything before any state changes.
+  if (static_cast<int>(obs.qpos.size()) != info.qpos_dim)
+    throw std::invalid_argument("observation: qpos has " + std::to_string(obs.qpos.size()) +
+                                " values, the bundle needs " + std::to_string(info.qpos_dim));
+  for (size_t d = 0; d < obs.qpos.size(); ++d)
+    if (!std::isfinite(obs.qpos[d]))
+      throw std::invalid_argument("observation: qpos[" + std::to_string(d) + "] is not finite");
+  torch::InferenceMode guard;
+  const auto t0 = now();
+  torch::Tensor images = ObservationImages(obs, info).to(p.device);
+
+  ActResult r;
+  r.chunk = l;
+  r.action_dim = da;
+  r.horizon = p.horizon;
+  r.sampled = p.sampled;
+  torch::Tensor z = model->EncodeImages(images);
+  const auto t1 = now();
+  const bool need_visual = p.sampled.front() == 0, need_fused = p.sampled.back() == 1;
+  torch::Tensor visual, fused;
+  if (need_visual) {
+    torch::Tensor f_u;
+    if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
+    visual = model->VisualCondition(z, f_u);
+  }
+  const auto t2 = now();
+  if (need_fused) {
+    std::vector<float> qn(info.qpos_dim);
+    for (int d = 0; d < info.qpos_dim; ++d)
+      qn[d] = (obs.qpos[d] - info.qpos_center[d]) / info.qpos_range[d];
+    fused = model->Fuse(z, torch::tensor(qn).reshape({1, info.qpos_dim}).to(p.device));
+  }
+  const auto t3 = now();
+  torch::Tensor cond = nb == 2 ? torch::cat({visual, fused}) : (need_visual ? visual : fused);
+  QueryDraws d = MakeQueryDraws(p.gen, nb, static_cast<int>(p.timesteps.size()), l, da,
+                                p.o.test_samples, info.diffusion_steps);
+  if (cuda) {
+    d.x_init = d.x_init.to(p.device);
+    d.step = d.step.to(p.device);
+    d.k = d.k.to(p.device);
+    d.eps = d.eps.to(p.device);
+  }
+  torch::Tensor chunks = p.o.batched ? SampleBatched(model, cond, d, p.timesteps, p.schedule)
+                                     : SampleSequential(model, cond, d, p.timesteps, p.schedule);
+  const auto t4 = now();
+  torch::Tensor losses = TestTimeLoss(model, chunks, cond, d, p.alphas_cumprod, p.o.batched);
+  const auto t5 = now();
+
+  std::vector<float> flat = ToVector(chunks), loss = ToVector(losses);
+  std::vector<std::vector<float>> per(nb);
+  for (int b = 0; b < nb; ++b)
+    per[b].assign(flat.begin() + size_t(b) * l * da, flat.begin() + size_t(b + 1) * l * da);
+  Plan plan = p.aggregator->Add(per, loss);
+  auto denorm = [&](std::vector<float>& x) {
+    for (size_t i = 0; i < x.size(); ++i)
+      x[i] = x[i] * info.action_range[i % da] + info.action_center[i % da];
+  };
+  r.unsmoothed = plan.actions;
+  denorm(r.unsmoothed);
+  if (p.window > 1) {
+    std::vector<float> anchor;
+    std::vector<int> skip;
+    if (p.first) {  // the current proprio (actions are joint positions), gripper unsmoothed
+      anchor = info.qpos_dim == da ? obs.qpos
+                                   : std::vector<float>(r.unsmoothed.begin(), r.unsmoothed.begin() + da);
+      skip = {da - 1};
+    } else {
+      anchor = p.last_row;
+    }
+    r.actions = SmoothPlan(r.unsmoothed, l, da, anchor, p.window, p.order, skip);
+  } else {
+    r.actions = r.unsmoothed;
+  }
+  p.first = false;
+  p.last_row.assign(r.actions.end() - da, r.actions.end());
+  r.branch.resize(l);
+  for (int c = 0; c < l; ++c) r.branch[c] = p.sampled[plan.branch[c]];
+  r.age = plan.age;
+  r.index = plan.index;
+  r.chunks = flat;
+  denorm(r.chunks);
+  r.losses = loss;
+  const auto t6 = now();
+  r.timings.encoder_ms = Ms(t0, t1);
+  r.timings.dko_ms = Ms(t1, t2);
+  r.timings.fusion_ms = Ms(t2, t3);
+  r.timings.sampling_ms = Ms(t3, t4);
+  r.timings.test_loss_ms = Ms(t4, t5);
+  r.timings.aggregation_ms = Ms(t5, t6);
+  r.timings.total_ms = Ms(t0, t6);
+  return r;
+}
+
+}  // namespace d3p::export_
