@@ -90,6 +90,9 @@ class Writer {
   void Add(const Episode& episode);
   // Replaces the provenance JSON written at Finish() (e.g. once every input is hashed).
   void set_provenance_json(const std::string& json);
+  // Splits to write at Finish() (name -> episode ids of this file); checked there: names valid,
+  // ids existing, each episode in at most one split.
+  void set_splits(const std::vector<std::pair<std::string, std::vector<int64_t>>>& splits);
   // Number of episodes in the file so far (existing + added).
   int64_t num_episodes() const;
   // Computes the window index and stats, writes meta, fsyncs, renames. Throws on I/O errors.

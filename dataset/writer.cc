@@ -304,6 +304,23 @@ void WriterCore::Finish() {
   write_stats("qpos", all_qpos_, qpos_dim_);
   write_stats("action", all_action_, action_dim_);
 
+  if (!splits_.empty()) {
+    std::vector<bool> used(episodes_.size(), false);
+    for (const auto& [name, ids] : splits_) {
+      CheckName("split", name);
+      for (int64_t id : ids) {
+        if (id < 0 || id >= static_cast<int64_t>(episodes_.size()))
+          throw std::invalid_argument(path_ + ": split " + name + ": episode " +
+                                      std::to_string(id) + " does not exist");
+        if (used[id])
+          throw std::invalid_argument(path_ + ": split " + name + ": episode " +
+                                      std::to_string(id) + " is already in another split");
+        used[id] = true;
+      }
+    }
+    CreateGroups(f, kSplits);
+    for (const auto& [name, ids] : splits_) WriteInt64s(f, kSplits + "/" + name, ids);
+  }
   std::vector<std::string> cams;
   for (const CameraInfo& c : cameras_) cams.push_back(c.name);
   WriteStrings(f, kCameras, cams);
@@ -369,6 +386,10 @@ void Writer::Add(const Episode& episode) {
 
 void Writer::set_provenance_json(const std::string& json) {
   impl_->core->set_provenance_json(json);
+}
+
+void Writer::set_splits(const std::vector<std::pair<std::string, std::vector<int64_t>>>& splits) {
+  impl_->core->set_splits(splits);
 }
 
 int64_t Writer::num_episodes() const { return impl_->core->num_episodes(); }

@@ -32,6 +32,9 @@ class WriterCore {
 
   const WriterOptions& options() const { return options_; }
   void set_provenance_json(const std::string& json) { options_.provenance_json = json; }
+  void set_splits(const std::vector<std::pair<std::string, std::vector<int64_t>>>& s) {
+    splits_ = s;
+  }
   int64_t num_episodes() const { return static_cast<int64_t>(episodes_.size()); }
 
   // Checks `e` against the file; throws std::invalid_argument naming the episode and field.
@@ -65,6 +68,7 @@ class WriterCore {
   std::vector<float> all_qpos_;    // kept for the stats at Finish()
   std::vector<float> all_action_;
   std::string created_by_;
+  std::vector<std::pair<std::string, std::vector<int64_t>>> splits_;
 };
 
 }  // namespace d3p::dataset::internal

@@ -278,8 +278,8 @@ IngestReport Ingest(const IngestOptions& o) {
                {"inputs", inputs},       {"episodes", episodes},
                {"skipped", skipped},     {"options", OptionsJson(o)}};
   writer.set_provenance_json(prov.dump());
+  writer.set_splits(splits);
   writer.Finish();
-  if (!splits.empty()) dataset::WriteSplits(o.output, splits);
   return report;
 }
 

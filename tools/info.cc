@@ -54,7 +54,9 @@ void PrintInfo(const dataset::DatasetInfo& i) {
   std::printf("  provenance  %s\n", i.provenance_json.c_str());
   std::printf("  stats\n");
   PrintStatsTable("qpos", i.qpos_stats, i.joint_names);
-  PrintStatsTable("action", i.action_stats, i.joint_names);
+  // Action columns share the joint names only when they are joint targets of the same dims.
+  const bool same = i.action_kind == "joint_position" && i.action_dim == i.qpos_dim;
+  PrintStatsTable("action", i.action_stats, same ? i.joint_names : std::vector<std::string>{});
 }
 
 }  // namespace

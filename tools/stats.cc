@@ -33,8 +33,11 @@ void AddStatsCommand(CLI::App& app) {
                   static_cast<long long>(info.num_frames));
       std::printf("  %-14s %10s %10s %10s %10s %10s %10s %10s %10s\n", "dim", "p02", "p98", "min",
                   "max", "mean", "std", "center", "range");
+      const bool named = std::string(stream) == "qpos" ||
+                         (info.action_kind == "joint_position" && info.action_dim == info.qpos_dim);
       for (size_t d = 0; d < s.p02.size(); ++d) {
-        std::string name = d < info.joint_names.size() ? info.joint_names[d] : std::to_string(d);
+        std::string name =
+            named && d < info.joint_names.size() ? info.joint_names[d] : std::to_string(d);
         double range = s.p98[d] - s.p02[d];
         std::printf("  %-14s %10.4f %10.4f %10.4f %10.4f %10.4f %10.4f %10.4f %10.4g%s\n",
                     name.c_str(), s.p02[d], s.p98[d], s.min[d], s.max[d], s.mean[d], s.std[d],

@@ -63,5 +63,24 @@ TEST(Splits, WrittenIntoTheFile) {
   EXPECT_EQ(ReadInfo(path).splits.size(), 2u);
 }
 
+TEST(Splits, SetOnTheWriter) {
+  testing::TempDir dir;
+  const std::string path = dir / "d.h5";
+  {
+    Writer w = Writer::Create(path, testing::SmallOptions());
+    for (int i = 0; i < 3; ++i) w.Add(testing::MakeEpisode(5, i));
+    w.set_splits({{"train", {0, 2}}, {"val", {1}}});
+    w.Finish();
+  }
+  DatasetInfo info = ReadInfo(path);
+  ASSERT_EQ(info.splits.size(), 2u);
+  EXPECT_EQ(info.splits[0].second, (std::vector<int64_t>{0, 2}));
+  Writer bad = Writer::Create(dir / "e.h5", testing::SmallOptions());
+  bad.Add(testing::MakeEpisode(5, 0));
+  bad.set_splits({{"train", {0}}, {"val", {0}}});
+  EXPECT_THROW(bad.Finish(), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "e.h5"));
+}
+
 }  // namespace
 }  // namespace d3p::dataset
