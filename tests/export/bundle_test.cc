@@ -1,0 +1,205 @@
+// The bundle: written from a run, read back by an independent reader (python3 + numpy), the
+// loaded weights equal the run's EMA weights, and damaged bundles fail with clear errors.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "export/internal.h"
+#include "tests/export/test_util.h"
+
+namespace d3p::export_ {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string RunCommand(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof(buf), p)) out.append(buf, n);
+  EXPECT_EQ(pclose(p), 0) << cmd << "\n" << out;
+  return out;
+}
+
+// A copy of the fixture bundle to damage.
+std::string CopyBundle(const std::string& name) {
+  const std::string dir = testing::TempDir(name) + "/bundle";
+  fs::copy(testing::Fixture() + "/bundle", dir, fs::copy_options::recursive);
+  return dir;
+}
+
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Bundle, DescribesTheRun) {
+  const std::string fx = testing::Fixture();
+  const BundleInfo b = ReadBundleInfo(fx + "/bundle");
+  const auto run = train::internal::LoadRun(fx + "/run");
+  EXPECT_EQ(b.format_version, kBundleFormatVersion);
+  EXPECT_EQ(b.system, "dual");
+  EXPECT_EQ(b.cameras, (std::vector<std::string>{"front", "wrist"}));
+  EXPECT_EQ(b.image_size, 64);
+  EXPECT_EQ(b.qpos_dim, 8);
+  EXPECT_EQ(b.action_dim, 8);
+  const dataset::DatasetInfo di = dataset::ReadInfo(fx + "/data.h5");
+  EXPECT_EQ(b.horizon, di.horizon);  // h from the training dataset
+  EXPECT_EQ(b.chunk, di.chunk);
+  EXPECT_EQ(b.fps, di.fps);
+  EXPECT_EQ(b.diffusion_steps, 30);
+  EXPECT_EQ(b.qpos_center, run.state.qpos_norm.center);
+  EXPECT_EQ(b.action_range, run.state.action_norm.range);
+  EXPECT_EQ(b.dataset_fingerprint, run.state.fingerprint);
+  EXPECT_EQ(b.train_step, 3);
+  EXPECT_EQ(b.config_yaml, train::ConfigToYaml(run.config));
+  EXPECT_EQ(b.created_by, dataset::Version());
+}
+
+// python3 + numpy parse the safetensors file on their own and report each tensor's shape and
+// float64 sum; those must match the run's EMA tensors.
+TEST(Bundle, WeightsAreTheEmaWeightsForAnIndependentReader) {
+  const std::string fx = testing::Fixture();
+  const std::string out = RunCommand(
+      "/usr/bin/python3 -c \"import json, struct, numpy as np, sys\n"
+      "b = open('" + fx + "/bundle/weights.safetensors', 'rb').read()\n"
+      "n = struct.unpack('<Q', b[:8])[0]; h = json.loads(b[8:8+n]); base = 8 + n\n"
+      "assert h['__metadata__']['format'] == 'd3p-bundle-weights'\n"
+      "for k, v in h.items():\n"
+      "  if k == '__metadata__': continue\n"
+      "  s, e = v['data_offsets']; a = np.frombuffer(b[base+s:base+e], '<f4').reshape(v['shape'])\n"
+      "  print(k, list(a.shape), repr(float(a.astype(np.float64).sum())))\n\"");
+  auto run = train::internal::LoadRun(fx + "/run");
+  std::map<std::string, torch::Tensor> ema;
+  for (auto& [n, t] : train::internal::NamedTensors(*run.ema)) ema[n] = t;
+  std::istringstream lines(out);
+  std::string name, shape_text, line;
+  size_t seen = 0;
+  while (std::getline(lines, line)) {
+    std::istringstream ls(line);
+    ls >> name;
+    std::getline(ls, shape_text, ']');
+    double sum;
+    ls >> sum;
+    ASSERT_TRUE(ema.count(name)) << name;
+    const torch::Tensor& t = ema[name];
+    std::string want = " [";
+    for (int64_t i = 0; i < t.dim(); ++i) want += (i ? ", " : "") + std::to_string(t.size(i));
+    EXPECT_EQ(shape_text, want) << name;
+    EXPECT_NEAR(sum, t.to(torch::kDouble).sum().item<double>(), 1e-9 + 1e-9 * std::abs(sum)) << name;
+    ++seen;
+  }
+  EXPECT_EQ(seen, ema.size());
+}
+
+TEST(Bundle, LoadedModelPredictsAsTheRun) {
+  const std::string fx = testing::Fixture();
+  auto run = train::internal::LoadRun(fx + "/run");
+  auto lb = internal::LoadBundle(fx + "/bundle", torch::kCPU);
+  torch::NoGradGuard ng;
+  torch::manual_seed(3);
+  auto img = torch::rand({2, 2, 3, 64, 64});
+  auto q = torch::randn({2, 8});
+  auto z1 = run.ema->EncodeImages(img), z2 = lb.model->EncodeImages(img);
+  EXPECT_TRUE(torch::equal(z1, z2));
+  auto x = torch::randn({2, 16, 8});
+  auto k = torch::tensor({0L, 29L});
+  auto c1 = run.ema->Fuse(z1, q), c2 = lb.model->Fuse(z2, q);
+  EXPECT_TRUE(torch::equal(run.ema->Denoise(x, k, c1), lb.model->Denoise(x, k, c2)));
+}
+
+TEST(Bundle, ReexportReplacesAndRefusesForeignFolders) {
+  const std::string fx = testing::Fixture();
+  const std::string dir = testing::TempDir("reexport");
+  ExportOptions o;
+  o.run = fx + "/run";
+  o.out = dir + "/b";
+  o.horizon = 2;
+  ExportResult r = ExportBundle(o);
+  EXPECT_EQ(r.info.horizon, 2);
+  EXPECT_EQ(r.horizon_source, "--horizon");
+  o.horizon = 0;
+  ExportBundle(o);  // over an existing bundle
+  EXPECT_EQ(ReadBundleInfo(dir + "/b").horizon, 4);
+  EXPECT_FALSE(fs::exists(dir + "/b.partial"));
+  fs::create_directories(dir + "/notabundle");
+  std::ofstream(dir + "/notabundle/precious.txt") << "keep";
+  o.out = dir + "/notabundle";
+  EXPECT_NE(ErrorOf([&] { ExportBundle(o); }).find("not a d3p bundle"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir + "/notabundle/precious.txt"));
+  // Another dataset than the run's: refused, naming the fingerprint.
+  dataset::SyntheticOptions so;
+  so.episodes = 2;
+  so.seed = 99;
+  dataset::WriterOptions wo;
+  wo.threads = 1;
+  dataset::WriteSyntheticDataset(dir + "/other.h5", so, wo);
+  o.out = dir + "/b2";
+  o.dataset = dir + "/other.h5";
+  EXPECT_NE(ErrorOf([&] { ExportBundle(o); }).find("fingerprint"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { o.run = dir + "/none"; ExportBundle(o); }).find("no checkpoint"),
+            std::string::npos);
+}
+
+TEST(Bundle, TruncatedWeightsFailNamingTheFile) {
+  const std::string b = CopyBundle("truncated");
+  const std::string w = b + "/weights.safetensors";
+  fs::resize_file(w, fs::file_size(w) / 2);
+  const std::string e = ErrorOf([&] { Policy p(b); });
+  EXPECT_NE(e.find("weights.safetensors"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  fs::remove(b + "/bundle.json");
+  EXPECT_NE(ErrorOf([&] { Policy p(b); }).find("bundle.json"), std::string::npos);
+  std::ofstream(b + "/bundle.json") << "{\"format\": \"d3p-bu";
+  EXPECT_NE(ErrorOf([&] { Policy p(b); }).find("not JSON"), std::string::npos);
+}
+
+TEST(Bundle, NewerFormatVersionIsRefused) {
+  const std::string b = CopyBundle("version");
+  auto j = nlohmann::json::parse(Slurp(b + "/bundle.json"));
+  j["format_version"] = kBundleFormatVersion + 1;
+  std::ofstream(b + "/bundle.json") << j.dump();
+  const std::string e = ErrorOf([&] { Policy p(b); });
+  EXPECT_NE(e.find("format_version 2"), std::string::npos) << e;
+  j["format_version"] = 1;
+  j["format"] = "something-else";
+  std::ofstream(b + "/bundle.json") << j.dump();
+  EXPECT_NE(ErrorOf([&] { Policy p(b); }).find("format is 'something-else'"), std::string::npos);
+  j["format"] = "d3p-bundle";
+  j["normalization"]["action"]["range"] = std::vector<float>(3, 1.f);
+  std::ofstream(b + "/bundle.json") << j.dump();
+  EXPECT_NE(ErrorOf([&] { Policy p(b); }).find("action.range has 3 values, expected 8"),
+            std::string::npos);
+}
+
+TEST(Bundle, ShapesThatDisagreeWithTheConfigNameTheTensor) {
+  const std::string b = CopyBundle("shapes");
+  std::string cfg = Slurp(b + "/config.yaml");
+  const auto at = cfg.find("latent_hidden: 32");
+  ASSERT_NE(at, std::string::npos) << cfg;
+  cfg.replace(at, 17, "latent_hidden: 48");
+  std::ofstream(b + "/config.yaml") << cfg;
+  const std::string e = ErrorOf([&] { Policy p(b); });
+  EXPECT_NE(e.find("tensor 'latent_policy.first.weight' has shape [32, 32] but the config's "
+                   "model needs [48, 32]"),
+            std::string::npos)
+      << e;
+}
+
+}  // namespace
+}  // namespace d3p::export_
