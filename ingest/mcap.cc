@@ -83,7 +83,7 @@ class McapRecording : public Recording {
         break;
       }
       bytes_->Read(pos + 9, static_cast<size_t>(len), &rec);
-      if (in_data && op != kDataEnd) {
+      if (in_data && op != kDataEnd && !crc_checked_) {
         data_crc = Crc32(hdr.data(), 9, data_crc);
         data_crc = Crc32(rec.data(), rec.size(), data_crc);
       }
@@ -96,7 +96,7 @@ class McapRecording : public Recording {
         if (op == kDataEnd) {
           ByteReader r(rec.data(), rec.size());
           uint32_t crc = r.U32("data_section_crc");
-          if (crc != 0 && crc != data_crc)
+          if (crc != 0 && !crc_checked_ && crc != data_crc)
             throw std::runtime_error("data section CRC mismatch (stored " + std::to_string(crc) +
                                      ", computed " + std::to_string(data_crc) + ")");
           in_data = false;
@@ -108,6 +108,7 @@ class McapRecording : public Recording {
       }
       pos += 9 + len;
     }
+    crc_checked_ = true;  // the bytes were verified once; later passes skip the data CRC
     if (!footer && warnings_.empty())
       Warn("has no Footer (the recorder did not close it); messages up to byte " +
            std::to_string(pos) + " were read");
@@ -305,6 +306,7 @@ class McapRecording : public Recording {
   std::map<uint16_t, std::string> schemas_;  // id -> name
   std::map<uint16_t, int> channels_;         // id -> topic index
   std::vector<uint8_t> chunk_;
+  bool crc_checked_ = false;
 };
 
 }  // namespace

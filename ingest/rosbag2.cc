@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <unistd.h>
 
@@ -48,8 +49,11 @@ class Db3 : public Recording {
       size_t image_size = 0)
       : path_(path), zstd_messages_(zstd_messages) {
     int rc;
+    sqlite3* db = nullptr;
     if (image) {
-      rc = sqlite3_open_v2(":memory:", &db_, SQLITE_OPEN_READWRITE, nullptr);
+      rc = sqlite3_open_v2(":memory:", &db, SQLITE_OPEN_READWRITE, nullptr);
+      handle_.reset(db);
+      db_ = db;
       if (rc == SQLITE_OK) {
         unsigned char* copy = static_cast<unsigned char*>(sqlite3_malloc64(image_size));
         if (!copy) throw std::runtime_error(path_ + ": out of memory");
@@ -58,8 +62,10 @@ class Db3 : public Recording {
                                  SQLITE_DESERIALIZE_FREEONCLOSE | SQLITE_DESERIALIZE_READONLY);
       }
     } else {
-      rc = sqlite3_open_v2(("file:" + UriEscape(path) + "?immutable=1").c_str(), &db_,
+      rc = sqlite3_open_v2(("file:" + UriEscape(path) + "?immutable=1").c_str(), &db,
                            SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+      handle_.reset(db);
+      db_ = db;
     }
     if (rc != SQLITE_OK) Fail("cannot open");
     if (!TableExists("topics") || !TableExists("messages"))
@@ -72,7 +78,7 @@ class Db3 : public Recording {
       topics_.push_back({Text(st.s, 1), Text(st.s, 2), format});
     }
   }
-  ~Db3() override { sqlite3_close(db_); }
+  ~Db3() override = default;
 
   int schema_version() const { return schema_version_; }
 
@@ -169,6 +175,10 @@ class Db3 : public Recording {
 
   std::string path_;
   bool zstd_messages_;
+  struct Close {
+    void operator()(sqlite3* db) const { sqlite3_close_v2(db); }
+  };
+  std::unique_ptr<sqlite3, Close> handle_;  // owns db_, closed even when the constructor throws
   sqlite3* db_ = nullptr;
   int schema_version_ = 0;
   std::map<int64_t, int> ids_;  // topics.id -> topic index

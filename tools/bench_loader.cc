@@ -132,6 +132,7 @@ void AddBenchCommand(CLI::App& app) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks, each with its baseline in the same run");
   bench->require_subcommand(1);
   AddBenchLoaderCommand(*bench);
+  AddBenchIngestCommand(*bench);
   AddBenchSimCommand(*bench);
   AddBenchAugmentCommand(*bench);
 #ifdef D3P_WITH_TORCH

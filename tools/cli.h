@@ -34,6 +34,7 @@ void AddAugmentPreviewCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 // `d3p bench` subcommands.
 void AddBenchLoaderCommand(CLI::App& bench);
+void AddBenchIngestCommand(CLI::App& bench);
 void AddBenchSimCommand(CLI::App& bench);
 void AddBenchAugmentCommand(CLI::App& bench);
 void AddBenchTrainCommand(CLI::App& bench);  // only with D3P_WITH_TORCH

@@ -124,7 +124,9 @@ TEST(Readers, TruncatedRecordingsKeepWhatPrecedesTheCut) {
       ReadAll(*rec, &n);
       EXPECT_FALSE(rec->warnings().empty()) << f << " " << frac;
       EXPECT_LE(n, full) << f;
-      if (frac < 0.5) EXPECT_LT(n, full) << f;
+      if (frac < 0.5) {
+        EXPECT_LT(n, full) << f;
+      }
       EXPECT_GE(n, prev) << f;
       prev = n;
     }
