@@ -43,8 +43,11 @@ Layout LayoutOf(const std::string& e) {
       "rgb16, bgr16, rgba16, bgra16, bayer_*8, uyvy, yuyv)");
 }
 
-RgbImage Finish(const cv::Mat& rgb, const ImageTarget& t) {
-  cv::Mat src = rgb;
+// Crops and resizes `img`, then applies `to_rgb` (a cvtColor code, or -1 when img is already
+// RGB) on the small result: colour conversion is per pixel, so converting after the resize gives
+// the same pixels for a fraction of the work.
+RgbImage Finish(const cv::Mat& img, const ImageTarget& t, int to_rgb) {
+  cv::Mat src = img;
   if (t.center_crop && src.cols != src.rows) {
     int s = std::min(src.cols, src.rows);
     src = src(cv::Rect((src.cols - s) / 2, (src.rows - s) / 2, s, s));
@@ -58,11 +61,16 @@ RgbImage Finish(const cv::Mat& rgb, const ImageTarget& t) {
   }
   out.pixels.resize(static_cast<size_t>(out.height) * out.width * 3);
   cv::Mat dst(out.height, out.width, CV_8UC3, out.pixels.data());
-  if (src.rows == out.height && src.cols == out.width) {
-    src.copyTo(dst);
-  } else {
+  cv::Mat sized = src;
+  if (src.rows != out.height || src.cols != out.width) {
     bool shrink = src.cols >= out.width && src.rows >= out.height;
-    cv::resize(src, dst, dst.size(), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+    cv::resize(src, sized, cv::Size(out.width, out.height), 0, 0,
+               shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  if (to_rgb < 0) {
+    sized.copyTo(dst);
+  } else {
+    cv::cvtColor(sized, dst, to_rgb);
   }
   return out;
 }
@@ -102,13 +110,14 @@ static RgbImage ConvertRaw(const ImageMsg& m, const ImageTarget& t) {
     work.convertTo(eight, CV_MAKETYPE(CV_8U, work.channels()), 1.0 / 256.0);
     work = eight;
   }
+  // Per-pixel conversions (channel order, alpha, gray) run after the resize; demosaicing and
+  // YUV unpacking need the full-resolution image, so they run first.
+  bool per_pixel = l.to_rgb == -1 || l.to_rgb == cv::COLOR_BGR2RGB || l.to_rgb == cv::COLOR_RGBA2RGB ||
+                   l.to_rgb == cv::COLOR_BGRA2RGB || l.to_rgb == cv::COLOR_GRAY2RGB;
+  if (per_pixel) return Finish(work, t, l.to_rgb);
   cv::Mat rgb;
-  if (l.to_rgb == -1) {
-    rgb = work;
-  } else {
-    cv::cvtColor(work, rgb, l.to_rgb);
-  }
-  return Finish(rgb, t);
+  cv::cvtColor(work, rgb, l.to_rgb);
+  return Finish(rgb, t, -1);
 }
 
 bool JpegSize(const uint8_t* d, size_t n, int* width, int* height) {
@@ -176,8 +185,7 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
     img = cv::imdecode(buf, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
     if (img.empty()) throw std::runtime_error("cannot decode the compressedDepth PNG");
     if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 256.0);
-    cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
-    return Finish(img, t);
+    return Finish(img, t, cv::COLOR_GRAY2RGB);
   }
   int flag = cv::IMREAD_COLOR;
   int w = 0, h = 0;
@@ -186,8 +194,7 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
   if (img.empty())
     throw std::runtime_error(std::string("cannot decode the ") + (jpeg ? "JPEG" : "PNG") + " data (" +
                              std::to_string(n) + " bytes)");
-  cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
-  return Finish(img, t);
+  return Finish(img, t, cv::COLOR_BGR2RGB);
 }
 
 // OpenCV reports failures as cv::Exception; callers see std::runtime_error like every other

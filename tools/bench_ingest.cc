@@ -147,43 +147,44 @@ void AddBenchIngestCommand(CLI::App& bench) {
     for (int f : {8, 4, 2})
       if (flag == cv::IMREAD_COLOR && (w + f - 1) / f >= o->image_size && (h + f - 1) / f >= o->image_size)
         flag = f == 8 ? cv::IMREAD_REDUCED_COLOR_8 : f == 4 ? cv::IMREAD_REDUCED_COLOR_4 : cv::IMREAD_REDUCED_COLOR_2;
-    std::vector<double> bare, full;
-    for (int r = 0; r < o->repeats; ++r) {
-      for (int pass = 0; pass < 2; ++pass) {
-        int64_t t = NowNs();
-        for (const auto& j : jpegs) {
-          cv::Mat img = cv::imdecode(cv::Mat(1, int(j.size()), CV_8U, const_cast<uint8_t*>(j.data())),
-                                     pass == 0 ? flag : cv::IMREAD_COLOR);
-          if (img.empty()) throw std::runtime_error("bench: JPEG decode failed");
-        }
-        double fps = jpegs.size() / ((NowNs() - t) * 1e-9);
-        (pass == 0 ? bare : full).push_back(fps);
+    auto decode_fps = [&](int f) {
+      int64_t t = NowNs();
+      for (const auto& j : jpegs) {
+        cv::Mat img = cv::imdecode(cv::Mat(1, int(j.size()), CV_8U, const_cast<uint8_t*>(j.data())), f);
+        if (img.empty()) throw std::runtime_error("bench: JPEG decode failed");
       }
-    }
-    auto run = [&](int inputs, int jobs) {
-      std::vector<double> v;
-      for (int r = 0; r < o->repeats; ++r) {
-        ingest::IngestOptions in;
-        in.inputs.assign(inputs, rec);
-        in.output = (dir / "out.h5").string();
-        in.mapping.cameras = {{"front", "/cam_front/compressed"}, {"wrist", "/cam_wrist/compressed"}};
-        in.mapping.joints = "/joint_states";
-        in.rate_hz = 30;
-        in.image_size = o->image_size;
-        in.jobs = jobs;
-        in.writer.threads = 1;
-        int64_t t = NowNs();
-        ingest::IngestReport rep = ingest::Ingest(in);
-        double secs = (NowNs() - t) * 1e-9;
-        int64_t frames = 0;
-        for (const auto& e : rep.episodes) frames += e.frames * 2;
-        v.push_back(frames / secs);
-      }
-      return Median(v);
+      return jpegs.size() / ((NowNs() - t) * 1e-9);
     };
-    double one = run(1, 1);
-    double many1 = run(o->jobs, 1);
-    double many = run(o->jobs, o->jobs);
+    auto ingest_fps = [&](int inputs, int jobs) {
+      ingest::IngestOptions in;
+      in.inputs.assign(inputs, rec);
+      in.output = (dir / "out.h5").string();
+      in.mapping.cameras = {{"front", "/cam_front/compressed"}, {"wrist", "/cam_wrist/compressed"}};
+      in.mapping.joints = "/joint_states";
+      in.rate_hz = 30;
+      in.image_size = o->image_size;
+      in.jobs = jobs;
+      in.writer.threads = 1;
+      int64_t t = NowNs();
+      ingest::IngestReport rep = ingest::Ingest(in);
+      double secs = (NowNs() - t) * 1e-9;
+      int64_t frames = 0;
+      for (const auto& e : rep.episodes) frames += e.frames * 2;
+      return frames / secs;
+    };
+    // Interleaved, so a change of machine load hits the baseline and ingest alike.
+    std::vector<double> bare, full, ones, ratios, serial, par, speedups;
+    for (int r = 0; r < o->repeats; ++r) {
+      bare.push_back(decode_fps(flag));
+      full.push_back(decode_fps(cv::IMREAD_COLOR));
+      ones.push_back(ingest_fps(1, 1));
+      ratios.push_back(ones.back() / bare.back());
+      serial.push_back(ingest_fps(o->jobs, 1));
+      par.push_back(ingest_fps(o->jobs, o->jobs));
+      speedups.push_back(par.back() / serial.back());
+    }
+    double one = Median(ones), many1 = Median(serial), many = Median(par);
+    double ratio = Median(ratios), speedup = Median(speedups);
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     double rss_mb = ru.ru_maxrss / 1024.0;
@@ -192,18 +193,18 @@ void AddBenchIngestCommand(CLI::App& bench) {
     if (o->json) {
       std::cout << nlohmann::json{{"recording_bytes", rec_bytes}, {"camera_frames", jpegs.size()},
                                   {"bare_decode_fps", b}, {"full_decode_fps", fu},
-                                  {"ingest_fps_1_thread", one}, {"ratio_to_bare", one / b},
+                                  {"ingest_fps_1_thread", one}, {"ratio_to_bare", ratio},
                                   {"jobs", o->jobs}, {"ingest_fps_jobs_serial", many1},
-                                  {"ingest_fps_jobs", many}, {"speedup", many / many1},
+                                  {"ingest_fps_jobs", many}, {"speedup", speedup},
                                   {"peak_rss_mb", rss_mb}}.dump(2) << "\n";
       return;
     }
     std::printf("recording: %d x 2 JPEG frames 640x480 + joints at 500 Hz, %s\n", o->frames,
                 HumanBytes(rec_bytes).c_str());
     std::printf("bare JPEG decode (same flag as ingest): %8.1f frames/s (full-size decode %.1f)\n", b, fu);
-    std::printf("d3p ingest, 1 thread:                   %8.1f frames/s  = %.0f%% of bare decode\n", one, 100 * one / b);
+    std::printf("d3p ingest, 1 thread:                   %8.1f frames/s  = %.0f%% of bare decode (median of per-run ratios)\n", one, 100 * ratio);
     std::printf("d3p ingest, %d recordings, --jobs 1:     %8.1f frames/s\n", o->jobs, many1);
-    std::printf("d3p ingest, %d recordings, --jobs %d:     %8.1f frames/s  = %.2fx\n", o->jobs, o->jobs, many, many / many1);
+    std::printf("d3p ingest, %d recordings, --jobs %d:     %8.1f frames/s  = %.2fx\n", o->jobs, o->jobs, many, speedup);
     std::printf("peak RSS of this process: %.0f MB\n", rss_mb);
   });
 }
