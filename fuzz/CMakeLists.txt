@@ -4,7 +4,6 @@
 # The root CMakeLists adds -fsanitize=fuzzer-no-link,address to every target in that build.
 # ctest there runs each target for FUZZ_SECONDS on its committed corpus (CI smoke run).
 set(FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs under ctest")
-enable_testing()
 foreach(t mcap ros1 cdr db3)
   add_executable(fuzz_${t} fuzz_${t}.cc)
   target_link_libraries(fuzz_${t} PRIVATE d3p::ingest -fsanitize=fuzzer,address)
