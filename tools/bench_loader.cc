@@ -137,6 +137,7 @@ void AddBenchCommand(CLI::App& app) {
   AddBenchAugmentCommand(*bench);
 #ifdef D3P_WITH_TORCH
   AddBenchTrainCommand(*bench);
+  AddBenchInferCommand(*bench);
 #endif
 }
 

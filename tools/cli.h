@@ -32,12 +32,15 @@ void AddBenchCommand(CLI::App& app);
 void AddSimCommand(CLI::App& app);
 void AddAugmentPreviewCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
+void AddExportCommand(CLI::App& app);  // only with D3P_WITH_TORCH
+void AddInferCommand(CLI::App& app);   // only with D3P_WITH_TORCH
 // `d3p bench` subcommands.
 void AddBenchLoaderCommand(CLI::App& bench);
 void AddBenchIngestCommand(CLI::App& bench);
 void AddBenchSimCommand(CLI::App& bench);
 void AddBenchAugmentCommand(CLI::App& bench);
 void AddBenchTrainCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
+void AddBenchInferCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 
 // A progress bar on stderr, shown only when stderr is a terminal and the work has run for more
 // than a second; silent in pipes and CI.

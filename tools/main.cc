@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   d3p::tools::AddAugmentPreviewCommand(app);
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
+  d3p::tools::AddExportCommand(app);
+  d3p::tools::AddInferCommand(app);
 #endif
   try {
     app.parse(argc, argv);

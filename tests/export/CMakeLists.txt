@@ -7,7 +7,7 @@ else()
 endif()
 if(D3P_WITH_TORCH)
   add_test(NAME export_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:d3p>
-           ${CMAKE_CURRENT_BINARY_DIR}/cli)
+           ${CMAKE_CURRENT_BINARY_DIR}/cli ${D3P_PLUGIN_DIR})
   set_tests_properties(export_cli PROPERTIES LABELS "export;judge")
   add_executable(export_onnx_reference onnx_reference.cc)
   target_link_libraries(export_onnx_reference PRIVATE d3p::export d3p::train ${TORCH_LIBRARIES}

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # d3p export / d3p infer / d3p bench infer as a user runs them: bundle files, JSON documents,
 # the Fig. 6-like PNG (read back with OpenCV), and clear one-line errors with status 1.
-# Usage: cli_test.sh D3P_BIN WORK_DIR
+# Usage: cli_test.sh D3P_BIN WORK_DIR HDF5_PLUGIN_DIR
 set -euo pipefail
 d3p=$1 work=$2/case
+export HDF5_PLUGIN_PATH=$3  # h5py reads the zstd-compressed streams through d3p's filter plugin
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 py=/usr/bin/python3
 fail() { echo "FAIL: $*"; exit 1; }
