@@ -10,7 +10,7 @@ target_link_libraries(d3p PRIVATE yaml-cpp ${OpenCV_LIBS})  # ingest --map, benc
 target_sources(d3p PRIVATE sim_cmd.cc bench_sim.cc)
 target_link_libraries(d3p PRIVATE d3p::sim)
 if(D3P_WITH_TORCH)
-  target_sources(d3p PRIVATE train.cc bench_train.cc)
+  target_sources(d3p PRIVATE train.cc bench_train.cc sim_eval.cc)
   target_link_libraries(d3p PRIVATE d3p::train)
   target_sources(d3p PRIVATE export.cc infer.cc bench_infer.cc)
   target_link_libraries(d3p PRIVATE d3p::export)

@@ -34,6 +34,7 @@ void AddAugmentPreviewCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 void AddExportCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 void AddInferCommand(CLI::App& app);   // only with D3P_WITH_TORCH
+void AddSimEvalCommand(CLI::App& sim);  // `d3p sim eval`, only with D3P_WITH_TORCH
 // `d3p bench` subcommands.
 void AddBenchLoaderCommand(CLI::App& bench);
 void AddBenchIngestCommand(CLI::App& bench);

@@ -12,8 +12,11 @@ namespace d3p::tools {
 void AddSimCommand(CLI::App& app) {
   CLI::App* sim = app.add_subcommand(
       "sim", "Built-in MuJoCo tasks (open_drawer, push_button) with a Panda-like arm: scripted "
-             "demos and (later) closed-loop evaluation");
+             "demos, and closed-loop evaluation of exported policies (sim eval)");
   sim->require_subcommand(1);
+#ifdef D3P_WITH_TORCH
+  AddSimEvalCommand(*sim);
+#endif
   struct Opts {
     sim::DemoOptions demo;
     dataset::WriterOptions writer;

@@ -192,6 +192,56 @@ struct BenchResult {
 };
 BenchResult BenchSim(const BenchOptions& options);
 
+// ---- closed-loop evaluation (`d3p sim eval`) ----
+
+// What drives the arm in an evaluation: the exported policy (tools/sim_eval.cc adapts
+// export::Policy), or anything else that maps observations to absolute joint targets.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  // A new episode begins (forget stored chunks).
+  virtual void Reset() = 0;
+  // The next actions to execute, each [8] (7 joint targets in rad + gripper), at least one.
+  // The loop executes all of them before asking again (a policy's h rows per query).
+  virtual std::vector<std::vector<float>> Plan(const Observation& observation) = 0;
+};
+
+struct EvalOptions {
+  std::string task = "open_drawer";
+  int episodes = 40;
+  uint64_t seed = 1000;       // episode i uses seed + i (demos default to seeds 0.. : unseen)
+  InitMode init = InitMode::kFixed;
+  int image_size = 128;
+  std::string strip_dir;      // non-empty: one PNG strip per episode (front over wrist)
+  int strip_frames = 12;      // frames per strip, evenly spaced over the episode
+  dataset::ProgressFn progress;  // episodes done / total
+};
+
+struct EvalEpisode {
+  uint64_t seed = 0;
+  bool success = false;
+  int steps = 0;              // control steps until success or the cap
+  double progress = 0;        // Task::Progress() at the end
+};
+
+struct EvalResult {
+  int successes = 0;
+  int episodes = 0;
+  double success_rate = 0;
+  double ci_low = 0, ci_high = 0;  // 95% Wilson score interval
+  std::vector<EvalEpisode> runs;
+  double seconds = 0;              // wall time
+  std::vector<std::string> strips; // PNG files written
+};
+
+// Runs options.episodes closed-loop episodes: Reset(seed + i, init), then until success or the
+// task's step cap, the controller's plans are executed step by step. Throws
+// std::invalid_argument for bad options, std::runtime_error when a strip cannot be written;
+// a controller's exception propagates.
+EvalResult Evaluate(const EvalOptions& options, Controller& controller);
+// The 95% Wilson score interval of k successes out of n.
+std::pair<double, double> WilsonInterval(int k, int n);
+
 // "MuJoCo 2.2.2, OpenGL <renderer string>" (creates a throwaway context for the GL part).
 std::string BackendDescription();
 

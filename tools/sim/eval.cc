@@ -1,0 +1,107 @@
+// Closed-loop evaluation of a controller on the built-in tasks (`d3p sim eval`).
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "tools/sim/internal.h"
+#include "tools/sim/sim.h"
+
+namespace d3p::sim {
+
+std::pair<double, double> WilsonInterval(int k, int n) {
+  if (n <= 0) return {0.0, 0.0};
+  const double z = 1.959963984540054, p = static_cast<double>(k) / n;
+  const double denom = 1 + z * z / n;
+  const double centre = (p + z * z / (2.0 * n)) / denom;
+  const double half = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / denom;
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+namespace {
+
+// Writes `frames` (each [cams][S*S*3]) as one PNG: columns = frames, rows = cameras.
+void WriteStrip(const std::string& path, const std::vector<std::vector<std::vector<uint8_t>>>& frames,
+                int size) {
+  const int cols = static_cast<int>(frames.size());
+  const int rows = cols ? static_cast<int>(frames[0].size()) : 0;
+  if (cols == 0 || rows == 0) return;
+  const int w = cols * size, h = rows * size;
+  std::vector<uint8_t> img(size_t(w) * h * 3, 0);
+  for (int c = 0; c < cols; ++c)
+    for (int r = 0; r < rows; ++r)
+      for (int y = 0; y < size; ++y)
+        std::copy(frames[c][r].begin() + size_t(y) * size * 3,
+                  frames[c][r].begin() + size_t(y + 1) * size * 3,
+                  img.begin() + (size_t(r * size + y) * w + size_t(c) * size) * 3);
+  std::vector<uint8_t> png = internal::EncodePng(img.data(), w, h);
+  const std::string partial = path + ".partial";
+  {
+    std::ofstream f(partial, std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+    if (!f) throw std::runtime_error(partial + ": cannot write the PNG strip");
+  }
+  std::filesystem::rename(partial, path);
+}
+
+}  // namespace
+
+EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
+  if (o.episodes < 1) throw std::invalid_argument("sim eval: episodes must be >= 1");
+  if (o.image_size < 1 || o.image_size > 128)
+    throw std::invalid_argument("sim eval: image size must be in 1..128");
+  if (!o.strip_dir.empty()) std::filesystem::create_directories(o.strip_dir);
+  TaskOptions to;
+  to.task = o.task;
+  to.image_size = o.image_size;
+  Task task(to);
+  EvalResult result;
+  const auto t0 = std::chrono::steady_clock::now();
+  Observation obs;
+  for (int i = 0; i < o.episodes; ++i) {
+    EvalEpisode run;
+    run.seed = o.seed + static_cast<uint64_t>(i);
+    task.Reset(run.seed, o.init);
+    controller.Reset();
+    std::vector<std::vector<std::vector<uint8_t>>> frames;  // [step][camera] images
+    std::vector<std::vector<float>> queue;
+    size_t next = 0;
+    while (task.steps() < task.max_steps() && !task.Success()) {
+      task.Observe(&obs);
+      if (!o.strip_dir.empty()) frames.push_back(obs.images);
+      if (next >= queue.size()) {
+        queue = controller.Plan(obs);
+        next = 0;
+        if (queue.empty()) throw std::runtime_error("sim eval: the controller planned no action");
+      }
+      task.Step(queue[next++]);
+    }
+    run.success = task.Success();
+    run.steps = task.steps();
+    run.progress = task.Progress();
+    if (!o.strip_dir.empty()) {
+      task.Observe(&obs);
+      frames.push_back(obs.images);
+      std::vector<std::vector<std::vector<uint8_t>>> picked;
+      const int k = std::max(1, std::min<int>(o.strip_frames, static_cast<int>(frames.size())));
+      for (int j = 0; j < k; ++j)
+        picked.push_back(frames[k == 1 ? 0 : size_t(j) * (frames.size() - 1) / (k - 1)]);
+      const std::string path = o.strip_dir + "/episode" + std::to_string(i) + "_seed" +
+                               std::to_string(run.seed) + (run.success ? "_success" : "_failure") +
+                               ".png";
+      WriteStrip(path, picked, o.image_size);
+      result.strips.push_back(path);
+    }
+    result.successes += run.success;
+    result.runs.push_back(run);
+    if (o.progress) o.progress(i + 1, o.episodes);
+  }
+  result.episodes = o.episodes;
+  result.success_rate = static_cast<double>(result.successes) / o.episodes;
+  std::tie(result.ci_low, result.ci_high) = WilsonInterval(result.successes, o.episodes);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace d3p::sim
