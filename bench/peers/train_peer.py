@@ -25,6 +25,12 @@ def main():
     a = ap.parse_args()
     with open(a.config) as f:
         c = yaml.safe_load(f)
+    for k, v in c.items():  # YAML 1.1 reads '1e-08' (no dot) as a string
+        if isinstance(v, str):
+            try:
+                c[k] = float(v)
+            except ValueError:
+                pass
     if a.threads > 0:
         torch.set_num_threads(a.threads)
     dev = torch.device(a.device)
