@@ -2,10 +2,10 @@
 # The main job on built-in sample data, end to end:
 #   MuJoCo scripted demos -> dataset -> split/info/validate -> train (tiny preset, CPU) ->
 #   export -> open-loop replay with a plot -> closed-loop evaluation in the simulator.
-# Usage: tools/demo.sh BUILD_DIR [STEPS]   (run by `make demo`; STEPS defaults to 300)
+# Usage: tools/demo.sh BUILD_DIR [STEPS]   (run by `make demo`; STEPS defaults to 800)
 set -euo pipefail
 build=${1:-build}
-steps=${2:-${DEMO_STEPS:-300}}
+steps=${2:-${DEMO_STEPS:-800}}
 d3p="$build/bin/d3p"
 out="$build/demo"
 rm -rf "$out" && mkdir -p "$out"
@@ -21,8 +21,8 @@ if ! "$d3p" train --help >/dev/null 2>&1; then
   echo "demo: this build has no trainer (D3P_WITH_TORCH=OFF); stopping after the dataset."
   exit 0
 fi
-step "d3p train: tiny D3P preset, $steps steps on the CPU"
-"$d3p" train --data "$out/demos.h5" --preset tiny --steps "$steps" --out "$out/run"
+step "d3p train: tiny D3P preset, $steps steps on the CPU (lr 1e-3 for a short run)"
+"$d3p" train --data "$out/demos.h5" --preset tiny --steps "$steps" --set lr=1e-3 --out "$out/run"
 step "d3p export"
 "$d3p" export "$out/run" -o "$out/bundle"
 step "d3p infer: open-loop replay of validation episode 0"
