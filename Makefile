@@ -16,7 +16,8 @@ DEBIAN_PACKAGES := \
   cyclonedds-dev cyclonedds-tools libmujoco-dev libosmesa6-dev \
   python3 python3-numpy python3-h5py python3-yaml python3-scipy python3-opencv \
   python3-rosbag python3-torch python3-torchvision python3-onnx \
-  clang libfuzzer-14-dev libclang-rt-14-dev time
+  clang libfuzzer-14-dev libclang-rt-14-dev time \
+  slurm-wlm munge
 
 .PHONY: deps build test demo clean
 
