@@ -58,6 +58,10 @@ class Db3 : public Recording {
         unsigned char* copy = static_cast<unsigned char*>(sqlite3_malloc64(image_size));
         if (!copy) throw std::runtime_error(path_ + ": out of memory");
         std::memcpy(copy, image, image_size);
+        // rosbag2 writes its databases in WAL mode (header bytes 18/19 = 2). SQLite's in-memory
+        // VFS cannot open a WAL database ("unable to open database file"), so the copy is
+        // marked as a rollback-journal database (1/1): the same pages, read the same way.
+        if (image_size >= 20 && copy[18] == 2 && copy[19] == 2) copy[18] = copy[19] = 1;
         rc = sqlite3_deserialize(db_, "main", copy, image_size, image_size,
                                  SQLITE_DESERIALIZE_FREEONCLOSE | SQLITE_DESERIALIZE_READONLY);
       }
