@@ -5,6 +5,7 @@
 #include <lz4frame.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <array>
 #include <stdexcept>
 
@@ -24,6 +25,11 @@ void Zstd(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8
   if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != expected)
     throw std::runtime_error("zstd: frame holds " + std::to_string(declared) +
                              " bytes, expected " + std::to_string(expected));
+  // Every 128 KiB of output costs at least 4 input bytes (a block header and one RLE byte), so
+  // a larger declared size is corrupt: refused before a huge buffer is allocated and zeroed.
+  if (expected > (static_cast<uint64_t>(size) / 4 + 1) * 131072)
+    throw std::runtime_error("zstd: declared size " + std::to_string(expected) +
+                             " is impossible for " + std::to_string(size) + " compressed bytes");
   out->resize(expected);
   size_t r = ZSTD_decompress(out->data(), expected, data, size);
   if (ZSTD_isError(r))
@@ -65,19 +71,41 @@ void Lz4Frame(const uint8_t* data, size_t size, uint64_t expected, std::vector<u
 }
 
 void Bz2(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_t>* out) {
-  out->resize(expected);
   if (size > 0xffffffffu || expected > 0xffffffffu)
     throw std::runtime_error("bz2: chunk larger than 4 GiB");
-  unsigned int out_n = static_cast<unsigned int>(expected);
-  int r = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out->data()), &out_n,
-                                     const_cast<char*>(reinterpret_cast<const char*>(data)),
-                                     static_cast<unsigned int>(size), 0, 0);
-  if (r == BZ_OUTBUFF_FULL)
-    throw std::runtime_error("bz2: output exceeds the declared size " + std::to_string(expected));
-  if (r != BZ_OK) throw std::runtime_error("bz2: corrupt data (error " + std::to_string(r) + ")");
-  if (out_n != expected)
-    throw std::runtime_error("bz2: decompressed " + std::to_string(out_n) + " bytes, expected " +
+  // bzip2 can expand far beyond any useful bound, so the output grows as it is produced (up to
+  // the declared size) instead of trusting the declared size with one huge allocation.
+  bz_stream s{};
+  if (BZ2_bzDecompressInit(&s, 0, 0) != BZ_OK)
+    throw std::runtime_error("bz2: cannot create a decompression context");
+  struct End {
+    bz_stream* s;
+    ~End() { BZ2_bzDecompressEnd(s); }
+  } guard{&s};
+  s.next_in = const_cast<char*>(reinterpret_cast<const char*>(data));
+  s.avail_in = static_cast<unsigned int>(size);
+  // One byte past the declared size tells "exactly full" from "more data follows".
+  const uint64_t cap = expected + 1;
+  size_t done = 0;
+  out->resize(static_cast<size_t>(std::min<uint64_t>(cap, std::max<uint64_t>(4 * size, 1 << 20))));
+  for (;;) {
+    if (done == out->size()) {
+      if (out->size() >= cap)
+        throw std::runtime_error("bz2: output exceeds the declared size " + std::to_string(expected));
+      out->resize(static_cast<size_t>(std::min<uint64_t>(cap, 2 * out->size())));
+    }
+    s.next_out = reinterpret_cast<char*>(out->data() + done);
+    s.avail_out = static_cast<unsigned int>(out->size() - done);
+    int r = BZ2_bzDecompress(&s);
+    done = out->size() - s.avail_out;
+    if (r == BZ_STREAM_END) break;
+    if (r != BZ_OK) throw std::runtime_error("bz2: corrupt data (error " + std::to_string(r) + ")");
+    if (s.avail_in == 0 && s.avail_out > 0) throw std::runtime_error("bz2: stream is truncated");
+  }
+  if (done != expected)
+    throw std::runtime_error("bz2: decompressed " + std::to_string(done) + " bytes, expected " +
                              std::to_string(expected));
+  out->resize(done);
 }
 
 std::array<std::array<uint32_t, 256>, 8> MakeCrcTables() {
