@@ -257,9 +257,17 @@ void WriteSplits(const std::string& path,
 
 // Concatenates compatible files (same cameras and sizes, dims, fps, h, l, pad mode) into `out`.
 // Throws std::invalid_argument saying which input differs and how.
+// Episodes, frames and stats go through the same writer core as Writer, so merging the pieces of
+// a conversion gives the same bytes as writing it whole when provenance and splits match too.
 struct MergeOptions {
   ProgressFn progress;
   int threads = 0;
+  // "" (default): provenance {"merged_from": [{"path", "provenance"} per input]}; else this JSON
+  // (ingest::MergeShards rebuilds the unsharded conversion's).
+  std::string provenance_json;
+  // Splits of the output (name -> episode ids of the output); default none, since the inputs'
+  // splits no longer cover every episode.
+  std::vector<std::pair<std::string, std::vector<int64_t>>> splits;
 };
 void Merge(const std::vector<std::string>& inputs, const std::string& out,
            const MergeOptions& options = {});

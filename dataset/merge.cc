@@ -83,9 +83,10 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
          << ", \"provenance\": " << (infos[i].provenance_json.empty() ? "{}" : infos[i].provenance_json)
          << "}";
   prov << "]}";
-  wo.provenance_json = prov.str();
+  wo.provenance_json = options.provenance_json.empty() ? prov.str() : options.provenance_json;
 
   internal::WriterCore core(out, wo);
+  core.set_splits(options.splits);
   std::vector<CameraInfo> cams = first.cameras;
   core.SetLayout(cams, first.qpos_dim, first.action_dim, out);
   int64_t total = 0, done = 0;

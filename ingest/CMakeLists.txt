@@ -1,5 +1,5 @@
 d3p_module(ingest
-  SOURCES ingest.cc formats.cc sha256.cc
+  SOURCES ingest.cc formats.cc sha256.cc shard.cc
           codec.cc recording.cc mcap.cc rosbag2.cc rosbag1.cc messages.cc image.cc sync.cc
           recording_source.cc topics.cc
   PUBLIC_DEPS d3p::dataset

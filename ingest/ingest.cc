@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "ingest/shard.h"
 #include "ingest/source.h"
 
 namespace d3p::ingest {
@@ -129,6 +130,9 @@ IngestReport Ingest(const IngestOptions& o) {
   std::vector<std::string> formats;
   std::vector<Work> work;
   std::vector<std::future<json>> fingerprints;
+  std::vector<std::string> opened;       // inputs that opened, in order
+  std::vector<size_t> first_work;        // per opened input: index of its first work item
+  std::vector<size_t> work_count;        //   and how many it has
   for (const std::string& input : o.inputs) {
     try {
       std::string format = o.format == "auto" ? DetectFormat(input) : o.format;
@@ -141,10 +145,13 @@ IngestReport Ingest(const IngestOptions& o) {
         throw std::invalid_argument("format '" + format + "' is not one of auto, " + names);
       }
       std::unique_ptr<Source> src = fmt->open(input, o);
+      size_t before = work.size();
       for (EpisodeRef& ref : src->List()) work.push_back({src.get(), std::move(ref)});
+      first_work.push_back(before);
+      work_count.push_back(work.size() - before);
+      opened.push_back(input);
       sources.push_back(std::move(src));
       formats.push_back(format);
-      fingerprints.push_back(std::async(std::launch::async, InputFingerprint, input));
     } catch (const std::exception& e) {
       std::string msg = e.what();
       if (msg.rfind(input, 0) != 0) msg = input + ": " + msg;
@@ -152,11 +159,25 @@ IngestReport Ingest(const IngestOptions& o) {
       report.issues.push_back({input, "", "skipped: " + msg});
     }
   }
+  const size_t open_skips = report.issues.size();  // the same in every shard
+  // A shard converts one contiguous block of the episode list and fingerprints the inputs it
+  // owns, so that merging the shards in order rebuilds the unsharded file (ingest/shard.h).
+  const size_t listed = work.size();
+  const auto [shard_first, shard_end] = internal::ShardRange(listed, o.shard_index, o.shard_count);
+  std::vector<int> owned;  // ids (into `opened`) of the inputs this run fingerprints
+  for (size_t j = 0; j < opened.size(); ++j)
+    if (internal::InputOwner(first_work[j], work_count[j], j, listed, o.shard_count) ==
+        o.shard_index)
+      owned.push_back(static_cast<int>(j));
+  for (int j : owned)
+    fingerprints.push_back(std::async(std::launch::async, InputFingerprint, opened[j]));
   if (o.shard_count > 1) {
-    std::vector<Work> mine;
-    for (size_t i = 0; i < work.size(); ++i)
-      if (static_cast<int>(i % o.shard_count) == o.shard_index) mine.push_back(work[i]);
-    work.swap(mine);
+    if (shard_first == shard_end && !work.empty())
+      throw std::runtime_error(o.output + ": shard " + std::to_string(o.shard_index) + "/" +
+                               std::to_string(o.shard_count) + " has no episodes: the inputs " +
+                               "list only " + std::to_string(listed) +
+                               "; use at most that many shards");
+    work = std::vector<Work>(work.begin() + shard_first, work.begin() + shard_end);
   }
   if (work.empty()) throw std::runtime_error(o.output + ": no episodes to ingest");
 
@@ -267,7 +288,7 @@ IngestReport Ingest(const IngestOptions& o) {
   json inputs = json::array();
   for (size_t i = 0; i < fingerprints.size(); ++i) {
     json fp = fingerprints[i].get();
-    fp["format"] = formats[i];
+    fp["format"] = formats[owned[i]];
     inputs.push_back(fp);
   }
   json skipped = json::array();
@@ -277,6 +298,15 @@ IngestReport Ingest(const IngestOptions& o) {
   json prov = {{"tool", "d3p ingest"},   {"version", dataset::Version()},
                {"inputs", inputs},       {"episodes", episodes},
                {"skipped", skipped},     {"options", OptionsJson(o)}};
+  if (o.shard_count > 1) {
+    std::vector<std::string> split_order;
+    for (const auto& sp : splits) split_order.push_back(sp.first);
+    prov["shard"] = {{"index", o.shard_index},  {"count", o.shard_count},
+                     {"listed", listed},        {"first", shard_first},
+                     {"end", shard_end},        {"opened", opened},
+                     {"input_ids", owned},      {"common_skipped", open_skips},
+                     {"split_order", split_order}};
+  }
   writer.set_provenance_json(prov.dump());
   writer.set_splits(splits);
   writer.Finish();

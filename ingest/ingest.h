@@ -54,8 +54,8 @@ struct IngestOptions {
   dataset::WriterOptions writer;         // h, l, pad mode, zstd level (fps is set from rate)
   int jobs = 1;                          // episodes decoded in parallel
   bool strict = false;                   // a bad episode fails the run instead of being skipped
-  int shard_index = 0;                   // with shard_count > 1: take every shard_count-th
-  int shard_count = 1;                   //   episode starting at shard_index
+  int shard_index = 0;                   // with shard_count > 1: convert the contiguous block
+  int shard_count = 1;                   //   I*E/N .. (I+1)*E/N of the E episodes (MergeShards)
   bool depth = false;                    // RLBench: also decode depth PNGs (near/far)
   dataset::ProgressFn progress;          // episodes done / total
 };
@@ -122,6 +122,20 @@ struct RecordingInfo {
 // Lists the topics of a recording. Throws std::runtime_error naming the file and the bad
 // record for corrupt input, std::invalid_argument when `path` is not a recording.
 RecordingInfo ListTopics(const std::string& path, const std::string& format = "auto");
+
+// Sharded conversion for job arrays: `shard_index` I of `shard_count` N converts the contiguous
+// block [I*E/N, (I+1)*E/N) of the E episodes all inputs list, and records in its provenance what
+// it needs to be merged back (ingest/shard.h has the rule).
+//
+// True when `path` is a dataset written by Ingest with shard_count > 1. Throws as ReadInfo does.
+bool IsShard(const std::string& path);
+// Merges a complete set of shards of one conversion (given in any order; written in shard
+// order) into `output`: the same bytes as the unsharded conversion with the same inputs and
+// options (`cmp` equal), provenance and source splits included. Throws std::invalid_argument
+// naming the files when a shard is missing or given twice, a file is not a shard, or shards come
+// from different conversions (other inputs, options or d3p version).
+void MergeShards(const std::vector<std::string>& shards, const std::string& output,
+                 const dataset::MergeOptions& options = {});
 
 // JSON text of a report (for --report FILE.json).
 std::string ReportJson(const IngestReport& report);

@@ -133,7 +133,7 @@ void AddIngestCommand(CLI::App& app) {
   cmd->add_option("--zstd-level", o->in.writer.zstd_level, "1..22")->default_val(3);
   cmd->add_option("--jobs", o->in.jobs, "episodes decoded in parallel")->default_val(1);
   cmd->add_flag("--strict", o->in.strict, "a bad recording or episode fails the run");
-  cmd->add_option("--shard", o->shard, "I/N: convert every N-th episode from I (job arrays)");
+  cmd->add_option("--shard", o->shard, "I/N: convert block I of N of the episode list (job arrays; `d3p merge` of all N shards = the unsharded file)");
   cmd->add_flag("--depth", o->in.depth, "RLBench: also decode depth");
   cmd->add_option("--report", o->report, "write the ingest report (rates, drops, skew) as JSON");
   cmd->add_flag("--json", o->json, "print the report as JSON");

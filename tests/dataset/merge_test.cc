@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include "tests/dataset/test_util.h"
 
 namespace d3p::dataset {
@@ -63,6 +66,43 @@ TEST(Merge, RefusesIncompatibleInputsSayingWhatDiffers) {
         << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "out.h5"));
+}
+
+std::string Bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+TEST(Merge, PiecesWithTheWholeProvenanceAndSplitsGiveTheWholeFileBytes) {
+  testing::TempDir dir;
+  const std::string prov = "{\"tool\": \"test\", \"inputs\": [1, 2, 3]}";
+  const std::vector<std::pair<std::string, std::vector<int64_t>>> splits = {{"val", {3, 1}},
+                                                                             {"train", {0, 2, 4}}};
+  {
+    WriterOptions o = testing::SmallOptions();
+    o.provenance_json = prov;
+    Writer w = Writer::Create(dir / "whole.h5", o);
+    for (int e = 0; e < 5; ++e) w.Add(MakeEpisode(3 + e, 10 * e));
+    w.set_splits(splits);
+    w.Finish();
+  }
+  for (int piece = 0; piece < 2; ++piece) {
+    Writer w = Writer::Create(dir / ("piece" + std::to_string(piece) + ".h5"),
+                              testing::SmallOptions());
+    for (int e = piece ? 2 : 0; e < (piece ? 5 : 2); ++e) w.Add(MakeEpisode(3 + e, 10 * e));
+    w.Finish();
+  }
+  MergeOptions mo;
+  mo.provenance_json = prov;
+  mo.splits = splits;
+  Merge({dir / "piece0.h5", dir / "piece1.h5"}, dir / "merged.h5", mo);
+  EXPECT_EQ(Bytes(dir / "merged.h5"), Bytes(dir / "whole.h5"));
+  DatasetInfo info = ReadInfo(dir / "merged.h5");
+  EXPECT_EQ(info.provenance_json, prov);
+  ASSERT_EQ(info.splits.size(), 2u);
+
+  Merge({dir / "piece0.h5", dir / "piece1.h5"}, dir / "plain.h5");
+  EXPECT_TRUE(ReadInfo(dir / "plain.h5").splits.empty()) << "plain merges carry no splits";
 }
 
 }  // namespace

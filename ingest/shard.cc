@@ -1,0 +1,196 @@
+// Merging the shards of `d3p ingest --shard I/N` back into the unsharded conversion (the rule is
+// in ingest/shard.h): checks that the set is complete and from one conversion, rebuilds the
+// unsharded provenance and source splits, and concatenates through dataset::Merge, which writes
+// through the same writer core as the unsharded run.
+#include "ingest/shard.h"
+
+#include <algorithm>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "ingest/ingest.h"
+
+namespace d3p::ingest {
+namespace internal {
+
+std::pair<size_t, size_t> ShardRange(size_t listed, int index, int count) {
+  if (count <= 1) return {0, listed};
+  return {listed * static_cast<size_t>(index) / static_cast<size_t>(count),
+          listed * static_cast<size_t>(index + 1) / static_cast<size_t>(count)};
+}
+
+int InputOwner(size_t first, size_t episodes, size_t id, size_t listed, int count) {
+  if (count <= 1) return 0;
+  if (episodes == 0) return static_cast<int>(id % static_cast<size_t>(count));
+  for (int s = 0; s < count; ++s) {
+    auto [a, b] = ShardRange(listed, s, count);
+    if (first >= a && first < b) return s;
+  }
+  return 0;
+}
+
+}  // namespace internal
+
+namespace {
+
+using nlohmann::json;
+
+struct Shard {
+  std::string path;
+  json prov;   // the file's provenance
+  json shard;  // prov["shard"]
+  dataset::DatasetInfo info;
+};
+
+// The provenance of `path` if it is an ingest shard, else null.
+json ShardProvenance(const dataset::DatasetInfo& info) {
+  json prov = json::parse(info.provenance_json, nullptr, /*allow_exceptions=*/false);
+  if (!prov.is_object() || prov.value("tool", "") != "d3p ingest" || !prov.contains("shard") ||
+      !prov["shard"].is_object() || prov["shard"].value("count", 0) < 2)
+    return json();
+  return prov;
+}
+
+std::string Name(const Shard& s) {
+  return s.path + " (shard " + std::to_string(s.shard["index"].get<int>()) + "/" +
+         std::to_string(s.shard["count"].get<int>()) + ")";
+}
+
+// Options without the shard field: what must agree across the set.
+json CommonOptions(const json& prov) {
+  json o = prov.at("options");
+  o.erase("shard");
+  return o;
+}
+
+}  // namespace
+
+bool IsShard(const std::string& path) { return !ShardProvenance(dataset::ReadInfo(path)).is_null(); }
+
+void MergeShards(const std::vector<std::string>& paths, const std::string& output,
+                 const dataset::MergeOptions& options) {
+  if (paths.empty()) throw std::invalid_argument("merge: no shards given");
+  std::vector<Shard> shards;
+  for (const std::string& p : paths) {
+    Shard s;
+    s.path = p;
+    s.info = dataset::ReadInfo(p);
+    s.prov = ShardProvenance(s.info);
+    if (s.prov.is_null())
+      throw std::invalid_argument(p + ": not a shard written by `d3p ingest --shard I/N`, but " +
+                                  "other inputs are; give only the N shards of one conversion, " +
+                                  "or concatenate everything with `d3p merge --concat`");
+    s.shard = s.prov["shard"];
+    shards.push_back(std::move(s));
+  }
+  try {
+    const int count = shards.front().shard.at("count").get<int>();
+    std::map<int, const Shard*> by_index;
+    for (const Shard& s : shards) {
+      if (s.shard.at("count").get<int>() != count)
+        throw std::invalid_argument(Name(s) + " and " + Name(shards.front()) +
+                                    " are not shards of one conversion (different N)");
+      int index = s.shard.at("index").get<int>();
+      auto [it, fresh] = by_index.emplace(index, &s);
+      if (!fresh)
+        throw std::invalid_argument("shard " + std::to_string(index) + "/" +
+                                    std::to_string(count) + " given twice: " + it->second->path +
+                                    " and " + s.path);
+    }
+    std::string missing;
+    for (int i = 0; i < count; ++i)
+      if (!by_index.count(i)) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    if (!missing.empty())
+      throw std::invalid_argument("incomplete shard set: " + std::to_string(shards.size()) +
+                                  " of " + std::to_string(count) + " shards given, missing " +
+                                  missing + " (of 0.." + std::to_string(count - 1) + ")");
+
+    const Shard& s0 = *by_index.at(0);
+    const size_t listed = s0.shard.at("listed").get<size_t>();
+    const json opened = s0.shard.at("opened");
+    const size_t common = s0.shard.at("common_skipped").get<size_t>();
+    const json skipped0 = s0.prov.at("skipped");
+    if (skipped0.size() < common) throw std::invalid_argument(Name(s0) + ": damaged shard record");
+    std::vector<json> inputs(opened.size());
+    json episodes = json::array();
+    json skipped(skipped0.begin(), skipped0.begin() + static_cast<long>(common));
+    std::vector<std::pair<std::string, std::vector<int64_t>>> splits;
+    std::vector<std::string> ordered;
+    int64_t offset = 0;
+    for (const auto& [index, sp] : by_index) {
+      const Shard& s = *sp;
+      auto differs = [&](const std::string& what) {
+        return std::invalid_argument(Name(s) + " and " + Name(s0) +
+                                     " come from different conversions: " + what + " differ");
+      };
+      if (s.prov.at("version") != s0.prov.at("version")) throw differs("d3p versions");
+      if (CommonOptions(s.prov) != CommonOptions(s0.prov)) throw differs("ingest options");
+      if (s.shard.at("opened") != opened || s.shard.at("listed").get<size_t>() != listed)
+        throw differs("input lists");
+      const json& sk = s.prov.at("skipped");
+      if (s.shard.at("common_skipped").get<size_t>() != common || sk.size() < common ||
+          !std::equal(sk.begin(), sk.begin() + static_cast<long>(common), skipped0.begin()))
+        throw differs("unreadable inputs");
+      auto [first, end] = internal::ShardRange(listed, index, count);
+      if (s.shard.at("first").get<size_t>() != first || s.shard.at("end").get<size_t>() != end)
+        throw std::invalid_argument(Name(s) + ": damaged shard record (block " +
+                                    s.shard.at("first").dump() + ".." + s.shard.at("end").dump() +
+                                    ", expected " + std::to_string(first) + ".." +
+                                    std::to_string(end) + ")");
+      const json& ids = s.shard.at("input_ids");
+      const json& fps = s.prov.at("inputs");
+      if (ids.size() != fps.size()) throw std::invalid_argument(Name(s) + ": damaged shard record");
+      for (size_t k = 0; k < ids.size(); ++k) {
+        size_t id = ids[k].get<size_t>();
+        if (id >= inputs.size() || !inputs[id].is_null())
+          throw std::invalid_argument(Name(s) + ": damaged shard record (input id " +
+                                      std::to_string(id) + ")");
+        inputs[id] = fps[k];
+      }
+      const json& eps = s.prov.at("episodes");
+      if (eps.size() != s.info.episodes.size())
+        throw std::invalid_argument(Name(s) + ": provenance lists " + std::to_string(eps.size()) +
+                                    " episodes, the file holds " +
+                                    std::to_string(s.info.episodes.size()));
+      for (const json& e : eps) episodes.push_back(e);
+      for (auto it = sk.begin() + static_cast<long>(common); it != sk.end(); ++it)
+        skipped.push_back(*it);
+      for (const json& name : s.shard.at("split_order")) {
+        const std::string n = name.get<std::string>();
+        auto src = std::find_if(s.info.splits.begin(), s.info.splits.end(),
+                                [&](const auto& x) { return x.first == n; });
+        if (src == s.info.splits.end())
+          throw std::invalid_argument(Name(s) + ": split '" + n + "' missing from /splits");
+        auto dst = std::find_if(splits.begin(), splits.end(),
+                                [&](const auto& x) { return x.first == n; });
+        if (dst == splits.end()) dst = splits.insert(splits.end(), {n, {}});
+        for (int64_t id : src->second) dst->second.push_back(id + offset);
+      }
+      offset += static_cast<int64_t>(s.info.episodes.size());
+      ordered.push_back(s.path);
+    }
+    for (size_t id = 0; id < inputs.size(); ++id)
+      if (inputs[id].is_null())
+        throw std::invalid_argument("no shard fingerprinted input " + opened[id].dump() +
+                                    " (damaged shard records)");
+
+    json prov = s0.prov;
+    prov.erase("shard");
+    prov["options"]["shard"] = {0, 1};
+    prov["inputs"] = inputs;
+    prov["episodes"] = episodes;
+    prov["skipped"] = skipped;
+    dataset::MergeOptions mo = options;
+    mo.provenance_json = prov.dump();
+    mo.splits = splits;
+    dataset::Merge(ordered, output, mo);
+  } catch (const json::exception& e) {
+    throw std::invalid_argument("merge: damaged shard record among the inputs: " +
+                                std::string(e.what()));
+  }
+}
+
+}  // namespace d3p::ingest

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# ctest fixture for the `slurm` tests: start the local Slurm of slurm/local.sh unless it already
+# runs, and at cleanup stop it only if this fixture started it.
+#   slurm_fixture.sh start|stop SOURCE_DIR MARKER_FILE
+# Fails (never skips) with the reason when Slurm cannot run here: not root, slurm-wlm or munge
+# missing (`make deps` installs them), or a daemon that does not come up.
+set -uo pipefail
+what=$1 src=$2 marker=$3
+local_sh=$src/slurm/local.sh
+case $what in
+  start)
+    rm -f "$marker"
+    if "$local_sh" status >/dev/null 2>&1; then
+      echo "slurm fixture: reusing the running local Slurm"
+      exit 0
+    fi
+    if ! "$local_sh" start; then
+      echo "slurm fixture: FAILED: the slurm tests need a local Slurm: run them as root on a" \
+           "machine with slurm-wlm and munge (make deps); see the error above" >&2
+      exit 1
+    fi
+    touch "$marker"
+    ;;
+  stop)
+    if [[ -e $marker ]]; then
+      "$local_sh" stop
+      rm -f "$marker"
+    else
+      echo "slurm fixture: leaving the local Slurm running (it was running before the tests)"
+    fi
+    ;;
+  *) echo "usage: $0 start|stop SOURCE_DIR MARKER" >&2; exit 2 ;;
+esac
