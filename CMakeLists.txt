@@ -44,6 +44,7 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(BZip2 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(CycloneDDS REQUIRED)  # record/: live ROS 2 topics (C API + idlc_generate)
 # MuJoCo 2.2 (libmujoco-dev): Debian's mujocoConfig.cmake names a missing qhull include dir,
 # so find the library and header directly. OSMesa + GL for offscreen rendering; zlib for PNG.
 find_library(MUJOCO_LIBRARY mujoco REQUIRED)
@@ -65,6 +66,7 @@ include(cmake/d3p_module.cmake)
 # ---- modules, in dependency order ----
 add_subdirectory(dataset)
 add_subdirectory(ingest)
+add_subdirectory(record)
 add_subdirectory(augment)
 if(D3P_WITH_TORCH)
   add_subdirectory(train)

@@ -5,6 +5,7 @@
 // and interpolated joint values; pass 2 decodes just the camera messages some tick uses.
 // Memory is one container chunk plus the output episode, whatever the recording's size.
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 #include "ingest/image.h"
 #include "ingest/messages.h"
 #include "ingest/recording.h"
+#include "ingest/recording_episode.h"
 #include "ingest/source.h"
 #include "ingest/sync.h"
 
@@ -34,8 +36,9 @@ std::string Stamp(int64_t ns) { return std::to_string(ns) + " ns"; }
 
 class RecordingSource : public Source {
  public:
-  RecordingSource(std::string path, std::string format, const IngestOptions& o)
-      : path_(std::move(path)), format_(std::move(format)), o_(o), m_(o.mapping) {
+  RecordingSource(std::string path, std::function<std::unique_ptr<Recording>()> open,
+                  const IngestOptions& o)
+      : path_(std::move(path)), open_(std::move(open)), o_(o), m_(o.mapping) {
     if (m_.joints.empty())
       throw std::invalid_argument(path_ + ": recordings need --joints TOPIC (a JointState topic)");
     if (!m_.episode_topic.empty())
@@ -54,7 +57,7 @@ class RecordingSource : public Source {
     once(m_.joints, "joints");
     if (!m_.gripper.empty()) once(m_.gripper, "gripper");
     if (m_.action == ActionSource::kCommandTopic) once(m_.action_topic, "action");
-    OpenRecording(path_, format_);  // fails early for an unreadable file
+    open_();  // fails early for an unreadable file
   }
 
   std::vector<EpisodeRef> List() override {
@@ -77,7 +80,7 @@ class RecordingSource : public Source {
   dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report,
                         std::vector<Issue>* issues) override {
     joint_names();
-    std::unique_ptr<Recording> rec = OpenRecording(path_, format_);
+    std::unique_ptr<Recording> rec = open_();
     const size_t ncam = m_.cameras.size();
     auto defect = [&](const std::string& where, const std::string& what) {
       if (o_.strict) throw std::runtime_error(path_ + ": " + where + ": " + what);
@@ -307,7 +310,7 @@ class RecordingSource : public Source {
 
   // Names of the first JointState on the joints topic, finger joints excluded.
   std::vector<std::string> FirstJointNames() const {
-    std::unique_ptr<Recording> rec = OpenRecording(path_, format_);
+    std::unique_ptr<Recording> rec = open_();
     std::vector<std::string> names;
     bool found = false;
     try {
@@ -420,7 +423,8 @@ class RecordingSource : public Source {
     }
   }
 
-  std::string path_, format_;
+  std::string path_;
+  std::function<std::unique_ptr<Recording>()> open_;
   IngestOptions o_;
   Mapping m_;
   mutable std::vector<std::string> names_;
@@ -429,11 +433,18 @@ class RecordingSource : public Source {
 
 Format RecordingFormat(const std::string& name, bool (*detect)(const std::string&)) {
   return {name, detect, [name](const std::string& path, const IngestOptions& o) {
-            return std::unique_ptr<Source>(new RecordingSource(path, name, o));
+            return std::unique_ptr<Source>(
+                new RecordingSource(path, [path, name] { return OpenRecording(path, name); }, o));
           }};
 }
 
 }  // namespace
+
+std::unique_ptr<Source> OpenRecordingSource(const std::string& path,
+                                            std::function<std::unique_ptr<Recording>()> open,
+                                            const IngestOptions& options) {
+  return std::unique_ptr<Source>(new RecordingSource(path, std::move(open), options));
+}
 
 Format McapFormat() { return RecordingFormat("mcap", LooksLikeMcap); }
 Format Rosbag2Format() { return RecordingFormat("rosbag2", LooksLikeRosbag2); }

@@ -1,6 +1,8 @@
 add_executable(d3p main.cc cli.cc synth.cc info.cc validate.cc stats.cc split.cc merge.cc
                bench_loader.cc augment_preview.cc bench_augment.cc
                ingest.cc topics.cc bench_ingest.cc)
+target_sources(d3p PRIVATE mapping_flags.cc record.cc replay_dds.cc bench_record.cc)
+target_link_libraries(d3p PRIVATE d3p::record)
 target_include_directories(d3p PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(d3p PRIVATE d3p::augment)
 set_source_files_properties(bench_augment.cc PROPERTIES COMPILE_DEFINITIONS

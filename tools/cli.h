@@ -31,6 +31,8 @@ void AddMergeCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 void AddSimCommand(CLI::App& app);
 void AddAugmentPreviewCommand(CLI::App& app);
+void AddRecordCommand(CLI::App& app);     // d3p record (Cyclone DDS)
+void AddReplayDdsCommand(CLI::App& app);  // d3p replay-dds
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 void AddExportCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 void AddInferCommand(CLI::App& app);   // only with D3P_WITH_TORCH
@@ -40,6 +42,7 @@ void AddBenchLoaderCommand(CLI::App& bench);
 void AddBenchIngestCommand(CLI::App& bench);
 void AddBenchSimCommand(CLI::App& bench);
 void AddBenchAugmentCommand(CLI::App& bench);
+void AddBenchRecordCommand(CLI::App& bench);  // registered from main.cc after `bench`
 void AddBenchTrainCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 void AddBenchInferCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 

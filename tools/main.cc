@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
   d3p::tools::AddBenchCommand(app);
   d3p::tools::AddSimCommand(app);
   d3p::tools::AddAugmentPreviewCommand(app);
+  d3p::tools::AddRecordCommand(app);
+  d3p::tools::AddReplayDdsCommand(app);
+  d3p::tools::AddBenchRecordCommand(*app.get_subcommand("bench"));
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
   d3p::tools::AddExportCommand(app);

@@ -1,0 +1,131 @@
+// The mapping flags and map file shared by `d3p ingest` and `d3p record`.
+#include "tools/mapping_flags.h"
+
+#include <algorithm>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace d3p::tools {
+
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// Reads a map file (schemas/ingest_map.md) into the options; flags given on the command line
+// win over the file. `given(flag)` says whether a flag was on the command line.
+void ApplyMapFile(const std::string& path, const std::function<bool(const char*)>& given,
+                  ingest::IngestOptions* in, std::string* action, std::string* stamps) {
+  YAML::Node m;
+  try {
+    m = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+  if (!m.IsMap()) throw std::invalid_argument(path + ": the map file must be a YAML mapping");
+  static const char* kKeys[] = {"cameras", "joints", "joint_names", "gripper_joints", "gripper",
+                                "action", "action_topic", "rate", "tolerance", "stamps",
+                                "image_size", "crop"};
+  for (const auto& kv : m) {
+    std::string k = kv.first.as<std::string>();
+    if (std::find(std::begin(kKeys), std::end(kKeys), k) == std::end(kKeys))
+      throw std::invalid_argument(path + ": unknown key '" + k + "'");
+  }
+  try {
+    ingest::Mapping& mp = in->mapping;
+    if (m["cameras"] && !given("--camera")) {
+      if (!m["cameras"].IsMap())
+        throw std::invalid_argument("'cameras' must map camera names to topics");
+      for (const auto& kv : m["cameras"])
+        mp.cameras.emplace_back(kv.first.as<std::string>(), kv.second.as<std::string>());
+    }
+    if (m["joints"] && !given("--joints")) mp.joints = m["joints"].as<std::string>();
+    if (m["joint_names"] && !given("--joint-names"))
+      mp.joint_names = m["joint_names"].as<std::vector<std::string>>();
+    if (m["gripper_joints"] && !given("--gripper-joints"))
+      mp.gripper_joints = m["gripper_joints"].as<std::vector<std::string>>();
+    if (m["gripper"] && !given("--gripper")) mp.gripper = m["gripper"].as<std::string>();
+    if (m["action"] && !given("--action")) *action = m["action"].as<std::string>();
+    if (m["action_topic"] && !given("--action-topic"))
+      mp.action_topic = m["action_topic"].as<std::string>();
+    if (m["rate"] && !given("--rate")) in->rate_hz = m["rate"].as<double>();
+    if (m["tolerance"] && !given("--tolerance")) in->tolerance_s = m["tolerance"].as<double>();
+    if (m["stamps"] && !given("--stamps")) *stamps = m["stamps"].as<std::string>();
+    if (m["image_size"] && !given("--image-size")) in->image_size = m["image_size"].as<int>();
+    if (m["crop"] && !given("--crop")) {
+      std::string c = m["crop"].as<std::string>();
+      if (c != "center" && c != "none")
+        throw std::invalid_argument("'crop' must be center or none, not '" + c + "'");
+      in->center_crop = c == "center";
+    }
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+  if (*action != "observed" && *action != "next" && *action != "command")
+    throw std::invalid_argument(path + ": 'action' must be observed, next or command");
+  if (*stamps != "header" && *stamps != "log")
+    throw std::invalid_argument(path + ": 'stamps' must be header or log");
+}
+
+void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f) {
+  cmd->add_option("--camera", f->cameras,
+                  "NAME=TOPIC: dataset camera NAME from an Image or CompressedImage topic; "
+                  "repeatable, in dataset order");
+  cmd->add_option("--joints", in->mapping.joints, "JointState topic");
+  cmd->add_option("--joint-names", f->joint_names,
+                  "a,b,...: qpos joints in order (default: the first message's names)");
+  cmd->add_option("--gripper-joints", f->gripper_joints,
+                  "x,y: finger joints summed into one gripper value");
+  cmd->add_option("--gripper", in->mapping.gripper, "gripper topic (instead of --gripper-joints)");
+  cmd->add_option("--action", f->action,
+                  "observed (a_t = q_t, the D3P authors' convention), next (a_t = q_t+1), or "
+                  "command (--action-topic)")
+      ->default_val("observed")->check(CLI::IsMember({"observed", "next", "command"}));
+  cmd->add_option("--action-topic", in->mapping.action_topic, "command topic for --action command");
+  cmd->add_option("--rate", in->rate_hz, "control clock of the dataset, Hz")->default_val(10.0);
+  cmd->add_option("--tolerance", in->tolerance_s,
+                  "max age of a camera frame at a tick, seconds")->default_val(0.1);
+  cmd->add_option("--stamps", f->stamps, "header (header.stamp when set) or log (receive time)")
+      ->default_val("header")->check(CLI::IsMember({"header", "log"}));
+  cmd->add_option("--map", f->map,
+                  "YAML map file (schemas/ingest_map.md): cameras, joints, gripper, action, rate, "
+                  "...; flags on the command line win");
+  cmd->add_option("--crop", f->crop, "center: crop the centre square before resizing, or none")
+      ->default_val("none")->check(CLI::IsMember({"center", "none"}));
+  cmd->add_option("--image-size", in->image_size, "square output side in pixels; 0 keeps size")
+      ->default_val(128);
+  cmd->add_option("--horizon", in->writer.horizon, "window offset h (frames)")->default_val(4);
+  cmd->add_option("--chunk", in->writer.chunk, "action chunk length l")->default_val(16);
+  cmd->add_option("--pad-mode", f->pad, "zero_mask (D3P) or repeat_last (Diffusion Policy)")
+      ->default_val("zero_mask");
+  cmd->add_option("--zstd-level", in->writer.zstd_level, "1..22")->default_val(3);
+}
+
+void ApplyMappingFlags(const CLI::App& cmd, MappingFlags* f, ingest::IngestOptions* in) {
+  in->center_crop = f->crop == "center";
+  if (!f->map.empty())
+    ApplyMapFile(f->map, [&cmd](const char* flag) { return cmd.count(flag) > 0; }, in, &f->action,
+                 &f->stamps);
+  for (const std::string& c : f->cameras) {
+    size_t eq = c.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == c.size())
+      throw std::invalid_argument("--camera '" + c + "' must be NAME=TOPIC");
+    in->mapping.cameras.emplace_back(c.substr(0, eq), c.substr(eq + 1));
+  }
+  if (cmd.count("--joint-names")) in->mapping.joint_names = SplitList(f->joint_names);
+  if (cmd.count("--gripper-joints")) in->mapping.gripper_joints = SplitList(f->gripper_joints);
+  in->mapping.action = f->action == "observed" ? ingest::ActionSource::kObservedState
+                       : f->action == "next"   ? ingest::ActionSource::kNextState
+                                               : ingest::ActionSource::kCommandTopic;
+  in->use_header_stamps = f->stamps == "header";
+  in->writer.pad_mode = dataset::ParsePadMode(f->pad);
+}
+
+}  // namespace d3p::tools

@@ -1,0 +1,39 @@
+// The topic-mapping and conversion flags shared by `d3p ingest` and `d3p record`: the YAML map
+// file (schemas/ingest_map.md) and --camera/--joints/... flags -> ingest::IngestOptions.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ingest/ingest.h"
+
+namespace d3p::tools {
+
+// "a,b,,c" -> {"a", "b", "c"}.
+std::vector<std::string> SplitList(const std::string& s);
+
+// Reads a map file into the options; flags given on the command line win over the file.
+// `given(flag)` says whether a flag was on the command line. Throws std::invalid_argument naming
+// the file and the bad key or value.
+void ApplyMapFile(const std::string& path, const std::function<bool(const char*)>& given,
+                  ingest::IngestOptions* in, std::string* action, std::string* stamps);
+
+// Flag values that need parsing after CLI11 is done.
+struct MappingFlags {
+  std::vector<std::string> cameras;  // NAME=TOPIC
+  std::string joint_names, gripper_joints, action = "observed", stamps = "header",
+              pad = "zero_mask", map, crop = "none";
+};
+
+// Adds --camera, --joints, --joint-names, --gripper-joints, --gripper, --action,
+// --action-topic, --rate, --tolerance, --stamps, --map, --crop, --image-size, --horizon,
+// --chunk, --pad-mode, --zstd-level with the defaults of `d3p ingest`, bound to `in` and `f`.
+void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f);
+// Applies the map file and the parsed flags to `in` (call from the command's callback).
+void ApplyMappingFlags(const CLI::App& cmd, MappingFlags* f, ingest::IngestOptions* in);
+
+}  // namespace d3p::tools
