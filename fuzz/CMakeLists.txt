@@ -1,16 +1,62 @@
-# libFuzzer targets (clang only): configure a separate build with
-#   cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-#         -DD3P_BUILD_FUZZERS=ON -DD3P_WITH_TORCH=OFF -DD3P_BUILD_TESTS=OFF
-# The root CMakeLists adds -fsanitize=fuzzer-no-link,address to every target in that build.
-# ctest there runs each target for FUZZ_SECONDS on its committed corpus (CI smoke run).
+# libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
+# messages, rosbag2 .db3 images.
+#
+# Two ways in:
+#  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
+#    libFuzzer is found) configures THIS folder as its own small project with clang in
+#    <build>/fuzz, building only the parser sources it needs, and registers one ctest per target
+#    (label fuzz) that runs it for D3P_FUZZ_SECONDS on its committed corpus (fuzz/ci.cmake).
+#  - a whole instrumented tree, for long runs:
+#      cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+#            -DD3P_BUILD_FUZZERS=ON -DD3P_WITH_TORCH=OFF -DD3P_BUILD_TESTS=OFF
+#    (the root adds -fsanitize=fuzzer-no-link,address to every target there; ctest -L fuzz).
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  cmake_minimum_required(VERSION 3.20)
+  project(d3p_fuzz LANGUAGES C CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "fuzz/: libFuzzer needs clang (configure with CMAKE_CXX_COMPILER=clang++)")
+  endif()
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  enable_testing()
+  find_package(Threads REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+  pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+  find_package(BZip2 REQUIRED)
+  find_package(SQLite3 REQUIRED)
+  find_package(yaml-cpp REQUIRED)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  get_filename_component(D3P_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+  set(D3P_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
+  # The parsers only: containers, codecs, message decoders, raw-image checks.
+  set(P ${D3P_ROOT}/ingest)
+  add_library(d3p_fuzz_parsers STATIC ${P}/codec.cc ${P}/recording.cc ${P}/mcap.cc
+              ${P}/rosbag2.cc ${P}/rosbag1.cc ${P}/messages.cc ${P}/image.cc)
+  target_compile_options(d3p_fuzz_parsers PRIVATE ${D3P_FUZZ_FLAGS})
+  target_include_directories(d3p_fuzz_parsers PUBLIC ${D3P_ROOT} PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(d3p_fuzz_parsers PRIVATE Threads::Threads PkgConfig::ZSTD PkgConfig::LZ4
+                        BZip2::BZip2 SQLite::SQLite3 yaml-cpp ${OpenCV_LIBS})
+  set(D3P_FUZZ_PARSERS d3p_fuzz_parsers)
+else()
+  set(D3P_FUZZ_FLAGS)
+  set(D3P_FUZZ_PARSERS d3p::ingest)
+  set(D3P_ROOT ${PROJECT_SOURCE_DIR})
+endif()
+
 set(FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs under ctest")
 foreach(t mcap ros1 cdr db3)
   add_executable(fuzz_${t} fuzz_${t}.cc)
-  target_link_libraries(fuzz_${t} PRIVATE d3p::ingest -fsanitize=fuzzer,address)
-  target_include_directories(fuzz_${t} PRIVATE ${PROJECT_SOURCE_DIR})
-  # New inputs go to a scratch folder (the first one), never into the committed corpus.
+  target_compile_options(fuzz_${t} PRIVATE ${D3P_FUZZ_FLAGS})
+  target_link_libraries(fuzz_${t} PRIVATE ${D3P_FUZZ_PARSERS} -fsanitize=fuzzer,address)
+  target_include_directories(fuzz_${t} PRIVATE ${D3P_ROOT})
+  # New inputs go to a fresh scratch folder (the first one), never into the committed corpus.
   add_test(NAME fuzz_${t}
-           COMMAND bash -c "mkdir -p scratch_${t} && exec $<TARGET_FILE:fuzz_${t}> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=10 scratch_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}"
+           COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec $<TARGET_FILE:fuzz_${t}> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=10 -artifact_prefix=crash_${t}- scratch_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz)
 endforeach()

@@ -1,4 +1,5 @@
 // SHA-256 (FIPS 180-4), for the provenance of ingested inputs.
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -7,6 +8,13 @@
 #include <vector>
 
 #include "ingest/source.h"
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define D3P_SHA_NI 1
+#include <immintrin.h>
+#else
+#define D3P_SHA_NI 0
+#endif
 
 namespace d3p::ingest::internal {
 namespace {
@@ -23,21 +31,65 @@ constexpr uint32_t kK[64] = {
 
 inline uint32_t Rotr(uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
+#if D3P_SHA_NI
+// The same compression function on the x86 SHA extensions (SHA-NI), about 5x the portable loop;
+// chosen at run time when the CPU has them. State lanes: ABEF and CDGH, as the instructions use.
+__attribute__((target("sha,sse4.1"))) void CompressShaNi(uint32_t h[8], const uint8_t* data,
+                                                          size_t blocks) {
+  const __m128i kSwap = _mm_set_epi64x(0x0c0d0e0f08090a0bULL, 0x0405060700010203ULL);
+  __m128i dcba = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));
+  __m128i hgfe = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h + 4));
+  __m128i cdab = _mm_shuffle_epi32(dcba, 0xB1);
+  __m128i efgh = _mm_shuffle_epi32(hgfe, 0x1B);
+  __m128i abef = _mm_alignr_epi8(cdab, efgh, 8);
+  __m128i cdgh = _mm_blend_epi16(efgh, cdab, 0xF0);
+  for (; blocks > 0; --blocks, data += 64) {
+    const __m128i abef0 = abef, cdgh0 = cdgh;
+    __m128i w[4];
+    for (int g = 0; g < 16; ++g) {
+      __m128i& wg = w[g % 4];
+      if (g < 4) {
+        wg = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + 16 * g)), kSwap);
+      } else {  // W[t] = s1(W[t-2]) + W[t-7] + s0(W[t-15]) + W[t-16], four at a time
+        const __m128i& w1 = w[(g + 3) % 4];  // words of group g-1
+        const __m128i& w2 = w[(g + 2) % 4];  // g-2
+        const __m128i& w3 = w[(g + 1) % 4];  // g-3
+        __m128i t = _mm_add_epi32(_mm_sha256msg1_epu32(wg, w3), _mm_alignr_epi8(w1, w2, 4));
+        wg = _mm_sha256msg2_epu32(t, w1);
+      }
+      __m128i m = _mm_add_epi32(wg, _mm_loadu_si128(reinterpret_cast<const __m128i*>(kK + 4 * g)));
+      cdgh = _mm_sha256rnds2_epu32(cdgh, abef, m);
+      abef = _mm_sha256rnds2_epu32(abef, cdgh, _mm_shuffle_epi32(m, 0x0E));
+    }
+    abef = _mm_add_epi32(abef, abef0);
+    cdgh = _mm_add_epi32(cdgh, cdgh0);
+  }
+  __m128i feba = _mm_shuffle_epi32(abef, 0x1B);
+  __m128i dchg = _mm_shuffle_epi32(cdgh, 0xB1);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h), _mm_blend_epi16(feba, dchg, 0xF0));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), _mm_alignr_epi8(dchg, feba, 8));
+}
+#endif
+
 class Sha256 {
  public:
   void Update(const uint8_t* p, size_t n) {
     total_ += n;
-    while (n > 0) {
+    if (fill_ > 0) {
       size_t take = std::min(n, size_t(64) - fill_);
       std::memcpy(block_ + fill_, p, take);
       fill_ += take;
       p += take;
       n -= take;
-      if (fill_ == 64) {
-        Compress(block_);
-        fill_ = 0;
-      }
+      if (fill_ < 64) return;
+      Blocks(block_, 1);
+      fill_ = 0;
     }
+    Blocks(p, n / 64);  // whole blocks straight from the input
+    p += n / 64 * 64;
+    n %= 64;
+    std::memcpy(block_, p, n);
+    fill_ = n;
   }
   std::string Hex() {
     uint64_t bits = total_ * 8;
@@ -54,6 +106,13 @@ class Sha256 {
   }
 
  private:
+  void Blocks(const uint8_t* b, size_t n) {
+#if D3P_SHA_NI
+    static const bool sha_ni = __builtin_cpu_supports("sha") && __builtin_cpu_supports("sse4.1");
+    if (sha_ni) return CompressShaNi(h_, b, n);
+#endif
+    for (size_t i = 0; i < n; ++i) Compress(b + 64 * i);
+  }
   void Compress(const uint8_t* b) {
     uint32_t w[64];
     for (int i = 0; i < 16; ++i)
