@@ -67,6 +67,7 @@ struct RecordedEpisode {
   int64_t frames = 0;
   ingest::EpisodeReport report; // per-stream rates, drops, skew (as d3p ingest --report)
   std::string error;            // why it was not written
+  double convert_seconds = 0;   // conversion + append after the episode ended
 };
 
 struct RecordReport {

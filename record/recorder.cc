@@ -202,7 +202,9 @@ class Converter {
       }
       RecordedEpisode ep;
       std::vector<ingest::Issue> issues;
+      const int64_t t0 = MonoNs();
       Convert(job, &ep, &issues);
+      ep.convert_seconds = (MonoNs() - t0) / 1e9;
       std::lock_guard<std::mutex> lock(mu_);
       busy_ = false;
       if (ep.dataset_episode >= 0) ++written_;
@@ -644,6 +646,7 @@ std::string RecordReportJson(const RecordReport& r) {
                          {"max_skew_s", s.max_skew_s}});
     eps.push_back({{"index", e.index}, {"dataset_episode", e.dataset_episode},
                    {"messages", e.messages}, {"seconds", e.seconds}, {"frames", e.frames},
+                   {"convert_seconds", e.convert_seconds},
                    {"streams", streams}, {"error", e.error}});
   }
   json topics = json::array();

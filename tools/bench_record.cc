@@ -100,10 +100,8 @@ void AddBenchRecordCommand(CLI::App& bench) {
       waitpid(child, nullptr, 0);
       throw;
     }
-    const int64_t t_end = NowNs();
     int status = 0;
     waitpid(child, &status, 0);
-    const double convert_s = (NowNs() - t_end) / 1e9;
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
       throw std::runtime_error("bench record: the recorder failed (see its error above)");
     nlohmann::json rec = nlohmann::json::parse(std::ifstream(report_path));
@@ -137,9 +135,13 @@ void AddBenchRecordCommand(CLI::App& bench) {
     res["dropped"] = total_pub - total_rec;
     res["image_mb_per_s"] = mbytes / pub.seconds;
     int64_t frames = 0;
-    for (const auto& e : rec["episodes"]) frames += e["frames"].get<int64_t>();
+    double convert_s = 0;
+    for (const auto& e : rec["episodes"]) {
+      frames += e["frames"].get<int64_t>();
+      convert_s += e["convert_seconds"].get<double>();
+    }
     res["dataset_frames"] = frames;
-    res["convert_seconds_after_publishing"] = convert_s;
+    res["spool_convert_seconds"] = convert_s;
     if (o->json) {
       std::cout << res.dump(2) << "\n";
     } else {
@@ -151,7 +153,7 @@ void AddBenchRecordCommand(CLI::App& bench) {
         std::cout << "  " << t["topic"].get<std::string>() << ": published " << t["published"]
                   << ", recorded " << t["recorded"] << ", dropped " << t["dropped"] << "\n";
       std::cout << "  dropped " << total_pub - total_rec << " of " << total_pub
-                << "; dataset: " << frames << " frames; conversion after publishing: "
+                << "; dataset: " << frames << " frames; episode conversion + append: "
                 << convert_s << " s\n  CYCLONEDDS_URI=" << uri << "\n";
     }
     if (!o->keep) fs::remove_all(work);
