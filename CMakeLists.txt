@@ -38,6 +38,10 @@ if(D3P_WITH_TORCH)
   find_package(yaml-cpp REQUIRED)
   find_package(Protobuf REQUIRED)  # export/: ONNX graphs (libonnx-dev's protobuf classes)
   find_package(ONNX REQUIRED)
+  # train/: c10d's ProcessGroupGloo.hpp includes gloo headers (libgloo-dev); the c10d code
+  # itself is in libtorch_cpu. D3P_WITH_NCCL: ProcessGroupNCCL, for a CUDA LibTorch built with it.
+  find_path(GLOO_INCLUDE_DIR gloo/algorithm.h REQUIRED)
+  option(D3P_WITH_NCCL "data-parallel cuda training on c10d NCCL (CUDA LibTorch only)" OFF)
 endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED NO_MODULE)

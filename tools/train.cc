@@ -1,4 +1,5 @@
 // d3p train --config CFG.yaml [flags]: trains a D3P policy (or a baseline system) into OUT/.
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -13,7 +14,8 @@ void AddTrainCommand(CLI::App& app) {
     int64_t steps = -1;
     int batch = -1;
     int64_t seed = -1;
-    bool resume = false, json = false, count = false;
+    bool resume = false, auto_resume = false, json = false, count = false;
+    double dist_timeout = 90, bucket_mb = 25;
     std::vector<std::string> sets;
   };
   auto o = std::make_shared<Opts>();
@@ -38,6 +40,16 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--device", o->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
   cmd->add_flag("--resume", o->resume, "continue OUT/checkpoint.pt exactly");
+  cmd->add_flag("--auto-resume", o->auto_resume,
+                "continue OUT/checkpoint.pt when it exists, else start (for requeued jobs)");
+  cmd->add_option("--dist-timeout", o->dist_timeout,
+                  "data-parallel: seconds before a rendezvous or collective that a lost or "
+                  "stuck rank holds up fails, naming the rank")
+      ->default_val(90)
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--bucket-mb", o->bucket_mb, "data-parallel: gradient allreduce bucket, MiB")
+      ->default_val(25)
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
   cmd->add_flag("--json", o->json, "print the summary as JSON");
   cmd->callback([o] {
@@ -68,22 +80,36 @@ void AddTrainCommand(CLI::App& app) {
       }
       return;
     }
+    // Data-parallel when a launcher (torchrun, mpirun, srun) started several processes.
+    train::ParallelOptions par;
+    par.launch = train::DetectLaunch();
+    par.timeout_s = o->dist_timeout;
+    par.bucket_mb = o->bucket_mb;
+    const bool lead = par.launch.rank == 0;  // only rank 0 talks (and writes OUT/)
+    const bool resume =
+        o->resume || (o->auto_resume && std::filesystem::exists(c.out + "/checkpoint.pt"));
     train::ParameterCount pc = train::CountParameters(c);
-    if (!o->json)
+    if (!o->json && lead)
       std::cerr << "model: " << pc.total << " parameters (" << pc.trainable << " trainable)\n";
     Progress bar("train");
     train::TrainCallbacks cb;
-    cb.progress = [&bar](int64_t d, int64_t t) { bar.Update(d, t); };
-    cb.message = [o](const std::string& m) {
-      if (!o->json) std::cerr << "\r" << m << "\n";
+    if (lead) cb.progress = [&bar](int64_t d, int64_t t) { bar.Update(d, t); };
+    cb.message = [o, lead](const std::string& m) {
+      if (!o->json && lead) std::cerr << "\r" << m << "\n";
     };
-    train::TrainResult r = train::Train(c, o->resume, cb);
+    train::TrainResult r = train::Train(c, resume, cb, par);
+    if (!lead) {
+      if (r.interrupted) throw ExitStatus{130};
+      return;
+    }
     if (o->json) {
       std::cout << nlohmann::json{{"steps_done", r.steps_done}, {"interrupted", r.interrupted},
                                   {"first_loss", r.first_loss}, {"final_loss", r.final_loss},
                                   {"val_loss", r.val_loss}, {"steps_per_s", r.steps_per_s},
                                   {"data_wait_share", r.data_wait_share},
-                                  {"checkpoint", r.checkpoint}, {"parameters", pc.total}}
+                                  {"checkpoint", r.checkpoint}, {"parameters", pc.total},
+                                  {"world_size", par.launch.world_size},
+                                  {"launcher", par.launch.launcher}}
                        .dump(2)
                 << "\n";
     } else {

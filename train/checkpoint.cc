@@ -14,6 +14,8 @@ namespace {
 nlohmann::json StateJson(const RunState& s) {
   return {{"step", s.step},
           {"ema_updates", s.ema_updates},
+          {"sample_cursor", s.sample_cursor},
+          {"world_size", s.world_size},
           {"config_yaml", s.config_yaml},
           {"fingerprint", s.fingerprint},
           {"qpos_dim", s.qpos_dim},
@@ -67,6 +69,8 @@ RunState ReadCheckpointState(const std::string& path) {
   RunState s;
   s.step = j.at("step");
   s.ema_updates = j.at("ema_updates");
+  s.sample_cursor = j.value("sample_cursor", int64_t(-1));
+  s.world_size = j.value("world_size", 1);
   s.config_yaml = j.at("config_yaml");
   s.fingerprint = j.at("fingerprint");
   s.qpos_dim = j.at("qpos_dim");

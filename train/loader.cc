@@ -216,19 +216,38 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
   }
 }
 
-std::vector<int64_t> StepWindows(int64_t m, int batch, uint64_t seed, int64_t step) {
-  const int64_t per_epoch = (m + batch - 1) / batch;
-  const int64_t epoch = step / per_epoch, idx = step % per_epoch;
+std::vector<int64_t> CursorWindows(int64_t m, int global_batch, uint64_t seed, int64_t cursor) {
+  const int64_t epoch = cursor / m, begin = cursor % m;
   std::vector<int64_t> perm(m);
   for (int64_t i = 0; i < m; ++i) perm[i] = i;
   std::mt19937_64 rng(Mix(seed ^ Mix(uint64_t(epoch) + 0x5151)));
   for (int64_t i = m - 1; i > 0; --i) std::swap(perm[i], perm[int64_t(rng() % uint64_t(i + 1))]);
-  const int64_t begin = idx * batch, end = std::min(m, begin + batch);
+  const int64_t end = std::min(m, begin + global_batch);
   return std::vector<int64_t>(perm.begin() + begin, perm.begin() + end);
 }
 
+int64_t CursorAtStep(int64_t m, int global_batch, int64_t step) {
+  const int64_t per_epoch = (m + global_batch - 1) / global_batch;
+  return (step / per_epoch) * m + (step % per_epoch) * global_batch;
+}
+
+void ShardRange(int n, int rank, int world, int* lo, int* hi) {
+  *lo = int(int64_t(n) * rank / world);
+  *hi = int(int64_t(n) * (rank + 1) / world);
+}
+
+std::vector<int64_t> StepWindows(int64_t m, int batch, uint64_t seed, int64_t step) {
+  return CursorWindows(m, batch, seed, CursorAtStep(m, batch, step));
+}
+
 Loader::Loader(const DataSource& src, const TrainConfig& c, int64_t first, int64_t last)
-    : src_(src), c_(c), next_claim_(first), next_take_(first), last_(last) {
+    : Loader(src, c, first, last, CursorAtStep(src.train->num_windows(), c.batch_size, first), 0,
+             1) {}
+
+Loader::Loader(const DataSource& src, const TrainConfig& c, int64_t first, int64_t last,
+               int64_t first_cursor, int rank, int world)
+    : src_(src), c_(c), next_claim_(first), next_take_(first), last_(last),
+      claim_cursor_(first_cursor), rank_(rank), world_(world) {
   for (int i = 0; i < std::max(1, c.workers); ++i) threads_.emplace_back([this] { Work(); });
 }
 
@@ -243,7 +262,9 @@ Loader::~Loader() {
 
 void Loader::Work() {
   for (;;) {
-    int64_t step;
+    int64_t step, cursor;
+    const int64_t m = src_.train->num_windows();
+    const int global = c_.batch_size * world_;
     {
       std::unique_lock<std::mutex> lock(mu_);
       cv_.wait(lock, [&] {
@@ -251,13 +272,20 @@ void Loader::Work() {
       });
       if (stop_ || next_claim_ >= last_) return;
       step = next_claim_++;
+      cursor = claim_cursor_;
+      claim_cursor_ += std::min<int64_t>(global, m - cursor % m);
     }
     HostBatch batch;
     batch.step = step;
     try {
-      const auto ids = StepWindows(src_.train->num_windows(), c_.batch_size, c_.seed, step);
-      BuildBatch(src_, *src_.train, c_, ids, step * int64_t(c_.batch_size), step,
-                 c_.augment && c_.dko, &batch);
+      const auto all = CursorWindows(m, global, c_.seed, cursor);
+      int lo = 0, hi = 0;
+      ShardRange(int(all.size()), rank_, world_, &lo, &hi);
+      const std::vector<int64_t> ids(all.begin() + lo, all.begin() + hi);
+      BuildBatch(src_, *src_.train, c_, ids, cursor + lo, step, c_.augment && c_.dko, &batch);
+      batch.cursor = cursor;
+      batch.global_b = int(all.size());
+      batch.offset = lo;
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mu_);
       error_ = e.what();

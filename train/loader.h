@@ -33,6 +33,10 @@ struct HostBatch {
   std::vector<float> action;     // [B, 2, l, Da] normalised (raw zero padding normalised)
   std::vector<float> pad;        // [B, 2, l] 1 past the episode end
   std::vector<int64_t> windows;  // [B] window ids in the reader
+  // Data-parallel view: this rank's B samples are [offset, offset + B) of the step's global
+  // batch of global_b samples, which starts at sample cursor `cursor` (samples drawn so far).
+  int64_t cursor = 0;
+  int global_b = 0, offset = 0;
 };
 
 // The shapes every batch has.
@@ -62,10 +66,24 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
 // split into ceil(M / B) batches (the last one may be short, drop_last false).
 std::vector<int64_t> StepWindows(int64_t num_windows, int batch, uint64_t seed, int64_t step);
 
+// The global sampler behind StepWindows: sample `cursor` is position cursor % M of epoch
+// cursor / M's permutation; a step takes min(global_batch, rest of the epoch) windows from its
+// cursor. A fixed global batch gives StepWindows exactly; a resume with another world size
+// continues from the saved cursor.
+std::vector<int64_t> CursorWindows(int64_t num_windows, int global_batch, uint64_t seed,
+                                   int64_t cursor);
+// The cursor after `step` steps of a fixed global batch from cursor 0.
+int64_t CursorAtStep(int64_t num_windows, int global_batch, int64_t step);
+// Rank `rank`'s share [*lo, *hi) of a global batch of n samples (balanced, in rank order).
+void ShardRange(int n, int rank, int world, int* lo, int* hi);
+
 // Worker threads producing the batches of steps first, first+1, ... in order, `prefetch` ahead.
 class Loader {
  public:
   Loader(const DataSource& src, const TrainConfig& c, int64_t first_step, int64_t last_step);
+  // One rank of `world`: global batch c.batch_size * world from sample cursor first_cursor.
+  Loader(const DataSource& src, const TrainConfig& c, int64_t first_step, int64_t last_step,
+         int64_t first_cursor, int rank, int world);
   ~Loader();
   // The batch of the next step; blocks until it is ready. Rethrows a worker's error.
   HostBatch Next();
@@ -75,6 +93,8 @@ class Loader {
   const DataSource& src_;
   const TrainConfig& c_;
   int64_t next_claim_, next_take_, last_;
+  int64_t claim_cursor_ = 0;
+  int rank_ = 0, world_ = 1;
   std::map<int64_t, HostBatch> ready_;
   std::mutex mu_;
   std::condition_variable cv_;

@@ -187,6 +187,8 @@ void WriteTensorFile(const std::vector<std::pair<std::string, torch::Tensor>>& t
 struct RunState {
   int64_t step = 0;          // optimizer steps done
   int64_t ema_updates = 0;   // EMA calls done
+  int64_t sample_cursor = -1;  // samples drawn by the sampler (-1: older checkpoint, derive)
+  int world_size = 1;          // ranks of the run that wrote it (a resume may change it)
   std::string config_yaml;
   std::string fingerprint;
   int qpos_dim = 0, action_dim = 0, chunk = 0;

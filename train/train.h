@@ -148,6 +148,59 @@ struct TrainResult {
 // checkpoint and throws std::runtime_error naming the step and the loss term.
 TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& callbacks = {});
 
+// ---- data-parallel training (docs/train.md, "Data-parallel and clusters") ----
+
+// Where this process sits in a data-parallel job, read from its launcher's environment.
+struct Launch {
+  std::string launcher = "none";  // none | torchrun | mpirun | slurm
+  int rank = 0;                   // global rank, 0 .. world_size-1
+  int world_size = 1;
+  int local_rank = 0;             // rank on this node (device index with cuda)
+  std::string master_addr;        // rendezvous host (rank 0 hosts the store there)
+  int master_port = 0;            // rendezvous TCP port
+};
+// Reads the launcher variables through `get` (null = unset), first match wins:
+//   torchrun: RANK, WORLD_SIZE, LOCAL_RANK, MASTER_ADDR, MASTER_PORT (both required if > 1).
+//   mpirun:   OMPI_COMM_WORLD_RANK/SIZE/LOCAL_RANK or PMI_RANK/PMI_SIZE; MASTER_ADDR defaults
+//             to 127.0.0.1 (required when Open MPI reports ranks on other nodes), MASTER_PORT
+//             to 29500.
+//   slurm:    SLURM_PROCID, SLURM_STEP_NUM_TASKS (an srun step), SLURM_LOCALID; the master is
+//             the first host of SLURM_STEP_NODELIST / SLURM_JOB_NODELIST (MASTER_ADDR
+//             overrides), the port MASTER_PORT or 20000 + SLURM_JOB_ID % 10000.
+// None of them: a single process (world_size 1). Throws std::invalid_argument naming the
+// variable and its value when one is malformed or inconsistent.
+Launch DetectLaunch(const std::function<const char*(const char*)>& get);
+// DetectLaunch on this process's environment.
+Launch DetectLaunch();
+// Expands a Slurm host list ("node[1-3,07],gpu5" -> node1 node2 node3 node07 gpu5).
+// Throws std::invalid_argument naming the list when it is malformed.
+std::vector<std::string> ExpandHostList(const std::string& list);
+
+// How a data-parallel run talks to its peers.
+struct ParallelOptions {
+  Launch launch;            // world_size 1 = a plain single-process run (no store, no env)
+  double timeout_s = 90;    // a collective or rendezvous stuck this long fails naming the rank
+  double bucket_mb = 25;    // gradient allreduce bucket size, MiB
+};
+
+// Train() as one rank of a data-parallel job: config.batch_size is the per-rank batch (global
+// batch = batch_size x world_size); every rank reads the same dataset and OUT/checkpoint.pt,
+// rank 0 alone writes OUT/. A lost rank makes the others throw std::runtime_error
+// "rank N lost ..." within about timeout_s.
+TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& callbacks,
+                  const ParallelOptions& parallel);
+
+// One timed step of BenchStepsParallel.
+struct ParallelStepTime {
+  double step_s = 0;       // whole optimizer step (forward, backward, allreduce, AdamW, EMA)
+  double allreduce_s = 0;  // of which the gradient allreduce
+};
+// BenchSteps as one rank of `parallel` (random batches of batch_size per rank, gradients
+// averaged by the bucketed allreduce of Train).
+std::vector<ParallelStepTime> BenchStepsParallel(const TrainConfig& config, int qpos_dim,
+                                                 int action_dim, int warmup, int steps,
+                                                 const ParallelOptions& parallel);
+
 // Measures optimizer steps/s of the config's model on random batches of its shapes (no disk):
 // `warmup` untimed steps then `steps` timed ones; returns the per-step seconds.
 std::vector<double> BenchSteps(const TrainConfig& config, int qpos_dim, int action_dim,
