@@ -341,6 +341,7 @@ class Session {
     if (!fs::is_directory(spool_dir_))
       throw std::invalid_argument("record: spool folder " + spool_dir_ + " does not exist");
     CheckMapping();
+    if (fs::exists(o_.ingest.output)) dataset::ReadInfo(o_.ingest.output);  // appendable?
 
     const int domain = internal::DomainId(o_.domain_id);
     Entity pp(internal::CreateParticipant(domain));
