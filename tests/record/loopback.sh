@@ -65,8 +65,17 @@ spool=$(ls rec.h5.rec-*.mcap.partial | head -1)
 grep -Eq "Footer|truncated" spool.err || fail "ingest of the spool gave no truncation warning"
 rm -f rec.h5.rec-*.mcap.partial
 
-echo "== 3. SIGINT ends the episode cleanly: it is written (appended)"
-"$d3p" record -o rec.h5 "${map[@]}" --domain "$dom" --no-keys --wait-topics 20 > rec3.out 2> rec3.err &
+echo "== 3. SIGINT ends the episode cleanly: it is written (appended); the map file of d3p ingest"
+cat > map.yaml <<'YAML'
+cameras:
+  front: /cam_front/image_raw
+  wrist: /cam_wrist/image_raw/compressed
+joints: /joint_states
+gripper_joints: [finger_l, finger_r]
+rate: 10
+image_size: 32
+YAML
+"$d3p" record -o rec.h5 --map map.yaml --domain "$dom" --no-keys --wait-topics 20 > rec3.out 2> rec3.err &
 pids+=($!); rp=$!
 "$d3p" replay-dds teleop.mcap --domain "$dom" --wait 20 > replay3.out 2> replay3.err
 kill -INT "$rp"; wait "$rp" || fail "record after SIGINT exited $?"
@@ -103,4 +112,7 @@ grep -q "offers type 'std_msgs::msg::dds_::String_', which the camera extra topi
   || fail "unknown type not reported"
 grep -q "episode 0 stopped" rec5.err || fail "recording did not go on"
 [ ! -e bad.h5 ] || fail "bad.h5 written"
+echo "== 6. keys on a terminal: space starts, Enter stops, q quits"
+$py "$src/keys.py" "$d3p" "$dom" keys.h5 teleop.mcap "${map[@]}" || fail "keys"
+$py "$src/same_dataset.py" keys.h5 ref.h5 || fail "key-controlled episode differs from d3p ingest"
 echo "record loopback: all checks passed"
