@@ -14,9 +14,8 @@ namespace d3p::tools {
 void AddIngestCommand(CLI::App& app) {
   struct Opts {
     ingest::IngestOptions in;
-    std::vector<std::string> cameras;
-    std::string joint_names, gripper_joints, action = "observed", stamps = "header",
-                pad = "zero_mask", shard, report, map, crop = "none";
+    MappingFlags map;
+    std::string shard, report;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -28,39 +27,9 @@ void AddIngestCommand(CLI::App& app) {
   cmd->add_option("INPUTS", o->in.inputs, "recordings, files or folders")->required()->expected(1, -1);
   cmd->add_option("-o,--output", o->in.output, "output dataset (written atomically)")->required();
   cmd->add_option("--format", o->in.format, "auto, or force one reader")->default_val("auto");
-  cmd->add_option("--camera", o->cameras,
-                  "NAME=SOURCE: dataset camera NAME from a topic (recordings) or camera key (sim); "
-                  "repeatable, in dataset order");
-  cmd->add_option("--joints", o->in.mapping.joints, "JointState topic (recordings)");
-  cmd->add_option("--joint-names", o->joint_names,
-                  "a,b,...: qpos joints in order (default: the first message's names)");
-  cmd->add_option("--gripper-joints", o->gripper_joints,
-                  "x,y: finger joints summed into one gripper value");
-  cmd->add_option("--gripper", o->in.mapping.gripper, "gripper topic (instead of --gripper-joints)");
-  cmd->add_option("--action", o->action,
-                  "observed (a_t = q_t, the D3P authors' convention), next (a_t = q_t+1), or "
-                  "command (--action-topic for recordings; the file's actions for sim formats)")
-      ->default_val("observed")->check(CLI::IsMember({"observed", "next", "command"}));
-  cmd->add_option("--action-topic", o->in.mapping.action_topic, "command topic for --action command");
+  AddMappingFlags(cmd, &o->in, &o->map, /*sim_sources=*/true);
   cmd->add_option("--episode-topic", o->in.mapping.episode_topic,
                   "std_msgs topic whose messages start/stop episodes inside one recording");
-  cmd->add_option("--rate", o->in.rate_hz, "control clock of the dataset, Hz")->default_val(10.0);
-  cmd->add_option("--tolerance", o->in.tolerance_s,
-                  "max age of a camera frame at a tick, seconds")->default_val(0.1);
-  cmd->add_option("--stamps", o->stamps, "header (header.stamp when set) or log (log time)")
-      ->default_val("header")->check(CLI::IsMember({"header", "log"}));
-  cmd->add_option("--map", o->map,
-                  "YAML map file (schemas/ingest_map.md): cameras, joints, gripper, action, rate, "
-                  "...; flags on the command line win");
-  cmd->add_option("--crop", o->crop, "center: crop the centre square before resizing, or none")
-      ->default_val("none")->check(CLI::IsMember({"center", "none"}));
-  cmd->add_option("--image-size", o->in.image_size, "square output side in pixels; 0 keeps size")
-      ->default_val(128);
-  cmd->add_option("--horizon", o->in.writer.horizon, "window offset h (frames)")->default_val(4);
-  cmd->add_option("--chunk", o->in.writer.chunk, "action chunk length l")->default_val(16);
-  cmd->add_option("--pad-mode", o->pad, "zero_mask (D3P) or repeat_last (Diffusion Policy)")
-      ->default_val("zero_mask");
-  cmd->add_option("--zstd-level", o->in.writer.zstd_level, "1..22")->default_val(3);
   cmd->add_option("--jobs", o->in.jobs, "episodes decoded in parallel")->default_val(1);
   cmd->add_flag("--strict", o->in.strict, "a bad recording or episode fails the run");
   cmd->add_option("--shard", o->shard, "I/N: convert block I of N of the episode list (job arrays; `d3p merge` of all N shards = the unsharded file)");
@@ -69,24 +38,7 @@ void AddIngestCommand(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print the report as JSON");
   cmd->callback([o, cmd] {
     ingest::IngestOptions& in = o->in;
-    in.center_crop = o->crop == "center";
-    if (!o->map.empty())
-      ApplyMapFile(o->map, [cmd](const char* flag) { return cmd->count(flag) > 0; }, &in,
-                   &o->action, &o->stamps);
-    for (const std::string& c : o->cameras) {
-      size_t eq = c.find('=');
-      if (eq == std::string::npos || eq == 0 || eq + 1 == c.size())
-        throw std::invalid_argument("--camera '" + c + "' must be NAME=SOURCE");
-      in.mapping.cameras.emplace_back(c.substr(0, eq), c.substr(eq + 1));
-    }
-    if (cmd->count("--joint-names")) in.mapping.joint_names = SplitList(o->joint_names);
-    if (cmd->count("--gripper-joints"))
-      in.mapping.gripper_joints = SplitList(o->gripper_joints);
-    in.mapping.action = o->action == "observed" ? ingest::ActionSource::kObservedState
-                        : o->action == "next"   ? ingest::ActionSource::kNextState
-                                                : ingest::ActionSource::kCommandTopic;
-    in.use_header_stamps = o->stamps == "header";
-    in.writer.pad_mode = dataset::ParsePadMode(o->pad);
+    ApplyMappingFlags(*cmd, &o->map, &in);
     if (!o->shard.empty()) {
       size_t slash = o->shard.find('/');
       if (slash == std::string::npos)

@@ -74,25 +74,33 @@ void ApplyMapFile(const std::string& path, const std::function<bool(const char*)
     throw std::invalid_argument(path + ": 'stamps' must be header or log");
 }
 
-void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f) {
+void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f,
+                     bool sim_sources) {
   cmd->add_option("--camera", f->cameras,
-                  "NAME=TOPIC: dataset camera NAME from an Image or CompressedImage topic; "
-                  "repeatable, in dataset order");
-  cmd->add_option("--joints", in->mapping.joints, "JointState topic");
+                  sim_sources ? "NAME=SOURCE: dataset camera NAME from a topic (recordings) or "
+                                "camera key (sim); repeatable, in dataset order"
+                              : "NAME=TOPIC: dataset camera NAME from an Image or CompressedImage "
+                                "topic; repeatable, in dataset order");
+  cmd->add_option("--joints", in->mapping.joints,
+                  sim_sources ? "JointState topic (recordings)" : "JointState topic");
   cmd->add_option("--joint-names", f->joint_names,
                   "a,b,...: qpos joints in order (default: the first message's names)");
   cmd->add_option("--gripper-joints", f->gripper_joints,
                   "x,y: finger joints summed into one gripper value");
   cmd->add_option("--gripper", in->mapping.gripper, "gripper topic (instead of --gripper-joints)");
   cmd->add_option("--action", f->action,
-                  "observed (a_t = q_t, the D3P authors' convention), next (a_t = q_t+1), or "
-                  "command (--action-topic)")
+                  sim_sources ? "observed (a_t = q_t, the D3P authors' convention), next "
+                                "(a_t = q_t+1), or command (--action-topic for recordings; the "
+                                "file's actions for sim formats)"
+                              : "observed (a_t = q_t, the D3P authors' convention), next "
+                                "(a_t = q_t+1), or command (--action-topic)")
       ->default_val("observed")->check(CLI::IsMember({"observed", "next", "command"}));
   cmd->add_option("--action-topic", in->mapping.action_topic, "command topic for --action command");
   cmd->add_option("--rate", in->rate_hz, "control clock of the dataset, Hz")->default_val(10.0);
   cmd->add_option("--tolerance", in->tolerance_s,
                   "max age of a camera frame at a tick, seconds")->default_val(0.1);
-  cmd->add_option("--stamps", f->stamps, "header (header.stamp when set) or log (receive time)")
+  cmd->add_option("--stamps", f->stamps, sim_sources ? "header (header.stamp when set) or log (log time)"
+                              : "header (header.stamp when set) or log (receive time)")
       ->default_val("header")->check(CLI::IsMember({"header", "log"}));
   cmd->add_option("--map", f->map,
                   "YAML map file (schemas/ingest_map.md): cameras, joints, gripper, action, rate, "
@@ -116,7 +124,7 @@ void ApplyMappingFlags(const CLI::App& cmd, MappingFlags* f, ingest::IngestOptio
   for (const std::string& c : f->cameras) {
     size_t eq = c.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == c.size())
-      throw std::invalid_argument("--camera '" + c + "' must be NAME=TOPIC");
+      throw std::invalid_argument("--camera '" + c + "' must be NAME=SOURCE");
     in->mapping.cameras.emplace_back(c.substr(0, eq), c.substr(eq + 1));
   }
   if (cmd.count("--joint-names")) in->mapping.joint_names = SplitList(f->joint_names);

@@ -32,7 +32,9 @@ struct MappingFlags {
 // Adds --camera, --joints, --joint-names, --gripper-joints, --gripper, --action,
 // --action-topic, --rate, --tolerance, --stamps, --map, --crop, --image-size, --horizon,
 // --chunk, --pad-mode, --zstd-level with the defaults of `d3p ingest`, bound to `in` and `f`.
-void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f);
+// `sim_sources`: the help also explains the sim formats' camera keys and actions (d3p ingest).
+void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f,
+                     bool sim_sources = false);
 // Applies the map file and the parsed flags to `in` (call from the command's callback).
 void ApplyMappingFlags(const CLI::App& cmd, MappingFlags* f, ingest::IngestOptions* in);
 
