@@ -1,13 +1,25 @@
-"""Memory check for d3p ingest: writes an MCAP of about SIZE_GB of raw 640x480 rgb8 frames at
-30 Hz plus JointState at 100 Hz (CDR by hand, unchunked), then runs `d3p ingest` on it under
-/usr/bin/time and prints the peak RSS.  Usage: ingest_memory.py D3P WORKDIR [SIZE_GB]"""
+"""Memory check for d3p ingest: writes an MCAP of about SIZE_GB (unchunked, CDR by hand), then
+runs `d3p ingest` on it under /usr/bin/time and prints the peak RSS.
+
+  ingest_memory.py D3P WORKDIR [SIZE_GB] [--jpeg] [--rate HZ]
+
+Default: raw 640x480 rgb8 frames at 30 Hz on one camera.  --jpeg: two cameras of 640x480 JPEG
+frames at 30 Hz (python3-opencv encodes 64 distinct noisy frames per camera, reused in turn),
+the shape of `d3p bench ingest`.  Joints (JointState) at 100 Hz.  The recording is deleted
+afterwards; the dataset is kept in WORKDIR and its size printed."""
 import os
 import struct
 import subprocess
 import sys
 
-d3p, work = sys.argv[1], sys.argv[2]
-size_gb = float(sys.argv[3]) if len(sys.argv) > 3 else 2.0
+args = [a for a in sys.argv[1:] if not a.startswith("--")]
+jpeg = "--jpeg" in sys.argv
+rate = "10"
+if "--rate" in sys.argv:
+    rate = sys.argv[sys.argv.index("--rate") + 1]
+    args.remove(rate)
+d3p, work = args[0], args[1]
+size_gb = float(args[2]) if len(args) > 2 else 2.0
 os.makedirs(work, exist_ok=True)
 path = os.path.join(work, "big.mcap")
 W, H = 640, 480
@@ -31,36 +43,75 @@ def pad(buf, a):
     return buf + b"\0" * ((-(len(buf) - 4)) % a)
 
 
-frames = int(size_gb * 2**30 / (W * H * 3))
+def header(t, frame):
+    return b"\x00\x01\x00\x00" + struct.pack("<iI", t // 10**9, t % 10**9) + cdr_str(frame)
+
+
+if jpeg:
+    import cv2
+    import numpy as np
+    rng = np.random.default_rng(0)
+    cams = []
+    for c in range(2):
+        frames = []
+        for i in range(64):
+            img = rng.integers(0, 256, (H, W, 3), dtype=np.uint8)
+            img = cv2.GaussianBlur(img, (5, 5), 1.5)
+            cv2.circle(img, ((i * 7 + c * 100) % W, 240), 60, (255, 80 * c, 30), -1)
+            ok, enc = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 85])
+            frames.append(enc.tobytes())
+        cams.append(frames)
+    per_tick = sum(len(f[0]) for f in cams) + 4 * 200
+    channels = ((1, b"/cam_front/compressed", b"sensor_msgs/msg/CompressedImage"),
+                (2, b"/cam_wrist/compressed", b"sensor_msgs/msg/CompressedImage"),
+                (3, b"/joint_states", b"sensor_msgs/msg/JointState"))
+    ticks = int(size_gb * 2**30 / per_tick)
+    ingest_cams = ["--camera", "front=/cam_front/compressed", "--camera", "wrist=/cam_wrist/compressed"]
+else:
+    row = bytes(range(256)) * (W * 3 // 256) + bytes(W * 3 % 256)
+    pixels = row * H
+    channels = ((1, b"/cam", b"sensor_msgs/msg/Image"), (3, b"/joint_states", b"sensor_msgs/msg/JointState"))
+    ticks = int(size_gb * 2**30 / (W * H * 3))
+    ingest_cams = ["--camera", "cam=/cam"]
+
 with open(path, "wb") as f:
     f.write(b"\x89MCAP0\r\n")
     f.write(rec(1, s(b"ros2") + s(b"ingest_memory.py")))
-    for cid, topic, typ in ((1, b"/cam", b"sensor_msgs/msg/Image"), (2, b"/joint_states", b"sensor_msgs/msg/JointState")):
+    for cid, topic, typ in channels:
         f.write(rec(3, struct.pack("<H", cid) + s(typ) + s(b"ros2msg") + s(b"")))
         f.write(rec(4, struct.pack("<HH", cid, cid) + s(topic) + s(b"cdr") + struct.pack("<I", 0)))
-    row = bytes(range(256)) * (W * 3 // 256) + bytes(W * 3 % 256)
-    pixels = row * H
-    for i in range(frames):
+    for i in range(ticks):
         t = T0 + i * 10**9 // 30
-        b = b"\x00\x01\x00\x00" + struct.pack("<iI", t // 10**9, t % 10**9) + cdr_str("cam")
-        b = pad(b, 4) + struct.pack("<II", H, W) + cdr_str("rgb8") + b"\0"
-        b = pad(b, 4) + struct.pack("<II", W * 3, len(pixels)) + pixels
-        f.write(rec(5, struct.pack("<HIQQ", 1, 0, t, t) + b))
+        if jpeg:
+            for c in range(2):
+                data = cams[c][i % 64]
+                b = pad(header(t, "cam") + cdr_str("jpeg"), 4) + struct.pack("<I", len(data)) + data
+                f.write(rec(5, struct.pack("<HIQQ", 1 + c, 0, t, t) + b))
+        else:
+            b = pad(header(t, "cam"), 4) + struct.pack("<II", H, W) + cdr_str("rgb8") + b"\0"
+            b = pad(b, 4) + struct.pack("<II", W * 3, len(pixels)) + pixels
+            f.write(rec(5, struct.pack("<HIQQ", 1, 0, t, t) + b))
         for k in range(4):
             tj = t + k * 10**7 - 5 * 10**6
-            j = b"\x00\x01\x00\x00" + struct.pack("<iI", tj // 10**9, tj % 10**9) + cdr_str("b")
-            j = pad(j, 4) + struct.pack("<I", 2) + cdr_str("a1") + pad(b"", 1)
+            j = pad(header(tj, "b"), 4) + struct.pack("<I", 2) + cdr_str("a1")
             j = pad(j, 4) + cdr_str("a2")
             j = pad(j, 4) + struct.pack("<I", 2)
             j = pad(j, 8) + struct.pack("<dd", 0.1, 0.2) + struct.pack("<II", 0, 0)
-            f.write(rec(5, struct.pack("<HIQQ", 2, 0, tj, tj) + j))
+            f.write(rec(5, struct.pack("<HIQQ", 3, 0, tj, tj) + j))
     f.write(rec(0x0F, struct.pack("<I", 0)))
     f.write(rec(2, struct.pack("<QQI", 0, 0, 0)))
     f.write(b"\x89MCAP0\r\n")
-print("recording: %s, %.2f GB, %d frames" % (path, os.path.getsize(path) / 2**30, frames))
-out = subprocess.run(["/usr/bin/time", "-f", "peak RSS %M KB, %e s", d3p, "ingest", path, "-o",
-                      os.path.join(work, "big.h5"), "--camera", "cam=/cam", "--joints",
-                      "/joint_states", "--rate", "10"], capture_output=True, text=True)
+print("recording: %s, %.2f GB, %d ticks of %s at 30 Hz, ingest --rate %s" %
+      (path, os.path.getsize(path) / 2**30, ticks, "2 JPEG cameras" if jpeg else "1 rgb8 camera", rate))
+out_h5 = os.path.join(work, "big.h5")
+try:
+    out = subprocess.run(["/usr/bin/time", "-f", "peak RSS %M KB, %e s", d3p, "ingest", path, "-o",
+                          out_h5] + ingest_cams + ["--joints", "/joint_states", "--rate", rate],
+                         capture_output=True, text=True)
+finally:
+    os.remove(path)
 print(out.stdout.strip())
 print(out.stderr.strip())
+if out.returncode == 0:
+    print("dataset: %.0f MB" % (os.path.getsize(out_h5) / 2**20))
 sys.exit(out.returncode)

@@ -56,7 +56,7 @@ foreach(t mcap ros1 cdr db3)
   target_include_directories(fuzz_${t} PRIVATE ${D3P_ROOT})
   # New inputs go to a fresh scratch folder (the first one), never into the committed corpus.
   add_test(NAME fuzz_${t}
-           COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec $<TARGET_FILE:fuzz_${t}> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=10 -artifact_prefix=crash_${t}- scratch_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}"
+           COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec $<TARGET_FILE:fuzz_${t}> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_${t}- scratch_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz)
 endforeach()

@@ -1,7 +1,9 @@
 # Included by the root CMakeLists of a normal (g++) build: builds the four libFuzzer targets
 # with clang as their own small project in <build>/fuzz (parsers only, ASan + libFuzzer) and
 # registers one ctest per target (label fuzz) that fuzzes for D3P_FUZZ_SECONDS on a scratch copy
-# of the committed corpus and fails on a crash, a leak, a timeout or an out-of-memory.
+# of the committed corpus and fails on a crash, a leak, an input running 30 s or an
+# out-of-memory. (Every corpus input runs in milliseconds; 30 s, not less, because on a loaded
+# 2-core machine ASan's allocator was seen stalling 10 s returning memory to the kernel.)
 find_program(D3P_FUZZ_CLANG clang)
 find_program(D3P_FUZZ_CLANGXX clang++)
 set(D3P_FUZZ_OK OFF)
@@ -41,7 +43,7 @@ if(D3P_FUZZ_OK)
   if(D3P_BUILD_TESTS)
     foreach(t mcap ros1 cdr db3)
       add_test(NAME fuzz_${t}
-               COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec ${_fuzz_bin}/bin/fuzz_${t} -max_total_time=${D3P_FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=10 -artifact_prefix=crash_${t}- scratch_${t} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${t}"
+               COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec ${_fuzz_bin}/bin/fuzz_${t} -max_total_time=${D3P_FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_${t}- scratch_${t} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${t}"
                WORKING_DIRECTORY ${_fuzz_bin})
       set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz TIMEOUT 120)
     endforeach()

@@ -4,8 +4,9 @@
 // 1/256 and rounded; mono is replicated to three channels); compressed images are sniffed by magic bytes
 // (JPEG, PNG; compressedDepth skips its 12-byte header) and decoded by OpenCV, JPEG at a
 // reduced DCT scale (1/2, 1/4, 1/8) when the target is at least that much smaller. Then an
-// optional centre crop to a square, then cv::resize to size x size with INTER_AREA when
-// shrinking (INTER_LINEAR when enlarging). size 0 keeps the source size.
+// optional centre crop to a square, then a resize to size x size: area averaging when shrinking
+// (cv::INTER_AREA's method; 8-bit frames by d3p's own separable version, within 1 grey level of
+// OpenCV's), cv::resize INTER_LINEAR when enlarging. size 0 keeps the source size.
 #pragma once
 
 #include <cstdint>
