@@ -1,6 +1,6 @@
 # d3p::train -- LibTorch only here (model.cc, losses.cc, checkpoint.cc, trainer.cc include torch).
 d3p_module(train
-  SOURCES config.cc schedule.cc loader.cc plot.cc model.cc losses.cc checkpoint.cc trainer.cc
+  SOURCES config.cc schedule.cc loader.cc plot.cc model.cc losses.cc checkpoint.cc trainer.cc optim.cc
           launch.cc distributed.cc
   PUBLIC_DEPS d3p::dataset
   PRIVATE_DEPS d3p::augment ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json

@@ -171,6 +171,22 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
 torch::Tensor ReverseStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t,
                           const NoiseSchedule& s, const torch::Tensor& z);
 
+// ---- optimizer (optim.cc) ----
+//
+// torch::optim::AdamW with the same options, state (AdamWParamState: step, exp_avg,
+// exp_avg_sq) and checkpoint format, whose step() updates each CPU float32 parameter in one
+// fused pass (p, grad and both moments read and written once, over the intra-op threads)
+// instead of LibTorch's ~8 passes with two temporaries. Same formula and float rounding
+// order; other devices, dtypes and amsgrad take LibTorch's AdamW::step. zero_grad() releases
+// the gradients (PyTorch's set_to_none=True, LibTorch 2.x's default) instead of zeroing them,
+// so backward writes fresh gradients rather than accumulating into zeroed ones.
+class FusedAdamW : public torch::optim::AdamW {
+ public:
+  using torch::optim::AdamW::AdamW;
+  torch::Tensor step(LossClosure closure = nullptr) override;
+  void zero_grad();
+};
+
 // Every named parameter and buffer, in registration order.
 std::vector<std::pair<std::string, torch::Tensor>> NamedTensors(torch::nn::Module& m);
 // Writes tensors as the d3p tensor file: "D3PT" magic, u64 header length, JSON header
