@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -33,9 +34,28 @@ class FileSource : public ByteSource {
                                std::to_string(offset) + " runs past the end (" +
                                std::to_string(size_) + " bytes)");
     out->resize(n);
+    // Readers walk a file record by record (a 9-byte header, then the body): small reads are
+    // served from a read-ahead window so that a pass costs a few large reads, not two system
+    // calls per message. Large reads go straight to the file.
+    if (n <= kWindow / 4) {
+      if (offset < window_start_ || offset + n > window_start_ + window_.size()) {
+        window_.resize(static_cast<size_t>(std::min<uint64_t>(kWindow, size_ - offset)));
+        PreadAll(offset, window_.size(), window_.data());
+        window_start_ = offset;
+      }
+      std::memcpy(out->data(), window_.data() + (offset - window_start_), n);
+      return;
+    }
+    PreadAll(offset, n, out->data());
+  }
+
+ private:
+  static constexpr size_t kWindow = size_t{1} << 20;
+
+  void PreadAll(uint64_t offset, size_t n, uint8_t* dst) const {
     size_t done = 0;
     while (done < n) {
-      ssize_t r = ::pread(fd_, out->data() + done, n - done, static_cast<off_t>(offset + done));
+      ssize_t r = ::pread(fd_, dst + done, n - done, static_cast<off_t>(offset + done));
       if (r < 0 && errno == EINTR) continue;
       if (r <= 0)
         throw std::runtime_error(name_ + ": read error at byte " + std::to_string(offset + done) +
@@ -44,7 +64,8 @@ class FileSource : public ByteSource {
     }
   }
 
- private:
+  mutable std::vector<uint8_t> window_;  // bytes [window_start_, window_start_ + size)
+  mutable uint64_t window_start_ = 0;
   int fd_ = -1;
   uint64_t size_ = 0;
 };

@@ -30,6 +30,7 @@ struct MessageView {
 // Read-only random access to bytes: a file (pread) or a buffer in memory (fuzzing, tests).
 class ByteSource {
  public:
+  // One source serves one reader at a time (a file source keeps a read-ahead window).
   static std::unique_ptr<ByteSource> OpenFile(const std::string& path);  // throws naming path
   static std::unique_ptr<ByteSource> FromMemory(const uint8_t* data, size_t size);
   virtual ~ByteSource() = default;
