@@ -89,10 +89,14 @@ Group::Group(const ParallelOptions& p, const torch::Device& device)
     m.hb_store = c10::make_intrusive<c10d::TCPStore>(l.master_addr, ho);
     m.hb_store->set(HbKey(rank_), Bytes("0 0"));
   } catch (const std::exception& e) {
+    const std::string hint =
+        rank_ == 0 ? "not every rank of " + std::to_string(world_) + " joined"
+                   : "rank 0 hosts the store there: is it running, are MASTER_ADDR/PORT right?";
     throw std::runtime_error("rank " + std::to_string(rank_) + " of " +
                              std::to_string(world_) + ": rendezvous at " + where + " (" +
                              l.launcher + " launch) failed within " +
-                             std::to_string(int(p.timeout_s)) + " s: " + FirstLine(e.what()));
+                             std::to_string(int(p.timeout_s)) + " s (" + hint +
+                             "): " + FirstLine(e.what()));
   }
 #ifdef USE_C10D_NCCL
   if (device.is_cuda()) {

@@ -1,7 +1,10 @@
 d3p_test(train
   SOURCES config_test.cc schedule_test.cc loader_test.cc model_test.cc parity_test.cc
           trainer_test.cc
+          distributed_test.cc
   DEPS d3p::train d3p::dataset ${TORCH_LIBRARIES})
 target_include_directories(train_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 set_property(TARGET train_test APPEND PROPERTY COMPILE_DEFINITIONS
              D3P_PYTHON="/usr/bin/python3")
+# distributed_test.cc starts the d3p binary as 1 and 2 processes (torchrun-style variables).
+add_dependencies(train_test d3p)
