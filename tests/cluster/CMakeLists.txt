@@ -24,3 +24,13 @@ add_test(NAME slurm_ingest_array
                  ${CMAKE_BINARY_DIR}/test-work/slurm_ingest)
 set_tests_properties(slurm_ingest_array PROPERTIES FIXTURES_REQUIRED slurm
                      LABELS "slurm;cluster" TIMEOUT 180 RESOURCE_LOCK slurm)
+if(D3P_WITH_TORCH)
+  foreach(mode 2task requeue)
+    add_test(NAME slurm_train_${mode}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_train_test.sh ${mode}
+                     $<TARGET_FILE:d3p> ${PROJECT_SOURCE_DIR}
+                     ${CMAKE_BINARY_DIR}/test-work/slurm_train_${mode})
+    set_tests_properties(slurm_train_${mode} PROPERTIES FIXTURES_REQUIRED slurm
+                         LABELS "slurm;cluster" TIMEOUT 300 RESOURCE_LOCK slurm)
+  endforeach()
+endif()
