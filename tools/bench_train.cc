@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "tools/cli.h"
@@ -144,7 +145,7 @@ void AddBenchTrainCommand(CLI::App& bench) {
     std::string device = "cpu", data, python = "/usr/bin/python3";
     int64_t data_steps = 40;
     bool json = false, no_peer = false, rank_worker = false;
-    int world = 0;
+    int world = 0, repeats = 2;
     double dist_timeout = 60;
   };
   auto o = std::make_shared<Opts>();
@@ -169,6 +170,9 @@ void AddBenchTrainCommand(CLI::App& bench) {
                   "(TCPStore + Gloo on 127.0.0.1, --batch-size per rank, --threads per process; "
                   "0 = cores / N): steps/s, allreduce share, scaling efficiency")
       ->check(CLI::Range(1, 64));
+  cmd->add_option("--repeats", o->repeats, "--world: rounds of (1 process, N processes)")
+      ->default_val(2)
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--dist-timeout", o->dist_timeout, "data-parallel collective timeout, s")
       ->default_val(60);
   cmd->add_flag("--rank-worker", o->rank_worker,
@@ -200,13 +204,21 @@ void AddBenchTrainCommand(CLI::App& bench) {
                             {"cores", hw}, {"runs", nlohmann::json::array()}};
       std::vector<int> worlds = {1};
       if (o->world > 1) worlds.push_back(o->world);
+      // Rounds alternate 1 and N processes so that a busy machine weighs on both alike.
+      std::map<int, std::vector<double>> steps_of, ar_of;
+      for (int round = 0; round < o->repeats; ++round)
+        for (int w : worlds) {
+          const int threads = o->threads > 0 ? o->threads : std::max(1, hw / w);
+          auto j = RunWorld(name, w, o->batch, o->steps, o->warmup, threads, o->device,
+                            o->dist_timeout);
+          for (double x : j.at("step_s").get<std::vector<double>>()) steps_of[w].push_back(x);
+          for (double x : j.at("allreduce_s").get<std::vector<double>>()) ar_of[w].push_back(x);
+        }
       double base_samples = 0;
       for (int w : worlds) {
         const int threads = o->threads > 0 ? o->threads : std::max(1, hw / w);
-        auto j = RunWorld(name, w, o->batch, o->steps, o->warmup, threads, o->device,
-                          o->dist_timeout);
-        const auto st = j.at("step_s").get<std::vector<double>>();
-        const auto ar = j.at("allreduce_s").get<std::vector<double>>();
+        const auto& st = steps_of[w];
+        const auto& ar = ar_of[w];
         double st_sum = 0, ar_sum = 0;
         for (size_t i = 0; i < st.size(); ++i) {
           st_sum += st[i];
@@ -223,6 +235,7 @@ void AddBenchTrainCommand(CLI::App& bench) {
                               {"samples_per_s", samples},
                               {"allreduce_s_median", Median(ar)},
                               {"allreduce_share", st_sum > 0 ? ar_sum / st_sum : 0.0},
+                              {"timed_steps", st.size()},
                               {"throughput_vs_1", samples / base_samples},
                               {"scaling_efficiency", samples / (w * base_samples)}};
         out["runs"].push_back(row);
