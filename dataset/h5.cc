@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 namespace d3p::dataset::internal {
@@ -322,11 +323,20 @@ void WriteStringScalar(hid_t file, const std::string& path, const std::string& v
 }
 
 std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level) {
-  std::vector<uint8_t> out(ZSTD_compressBound(size));
-  size_t n = ZSTD_compress(out.data(), out.size(), data, size, level);
+  // One compression context and one worst-case scratch buffer per thread: a fresh context per
+  // frame costs more than compressing a small frame, and returning a buffer sized for the worst
+  // case would keep about twice the raw bytes alive per frame. Same bytes as ZSTD_compress.
+  struct Scratch {
+    std::unique_ptr<ZSTD_CCtx, size_t (*)(ZSTD_CCtx*)> cctx{ZSTD_createCCtx(), ZSTD_freeCCtx};
+    std::vector<uint8_t> buffer;
+  };
+  thread_local Scratch scratch;
+  if (!scratch.cctx) throw std::runtime_error("zstd: cannot create a compression context");
+  size_t bound = ZSTD_compressBound(size);
+  if (scratch.buffer.size() < bound) scratch.buffer.resize(bound);
+  size_t n = ZSTD_compressCCtx(scratch.cctx.get(), scratch.buffer.data(), bound, data, size, level);
   if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
-  out.resize(n);
-  return out;
+  return std::vector<uint8_t>(scratch.buffer.begin(), scratch.buffer.begin() + n);
 }
 
 void ZstdDecompress(const uint8_t* data, size_t size, uint8_t* out, size_t out_size) {
