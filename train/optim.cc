@@ -38,9 +38,7 @@ bool Fusable(const torch::Tensor& t) {
 // The element-wise update in the order of LibTorch's AdamW (same float rounding steps):
 // p *= (1 - lr wd); m = m b1 + (1 - b1) g; v = v b2 + (1 - b2) g g;
 // p += -step_size * m / (sqrt(v) / sqrt(bc2) + eps).
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("no-math-errno")))  // lets GCC vectorise the sqrt
-#endif
+// Scalar (GCC keeps sqrt scalar without -fno-math-errno); the pass moves 7 floats per element.
 void Update(float* p, const float* g, float* m, float* v, int64_t n, float decay, float b1,
             float a1, float b2, float a2, float sqrt_bc2, float eps, float neg_step) {
   for (int64_t i = 0; i < n; ++i) {

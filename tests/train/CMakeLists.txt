@@ -1,6 +1,6 @@
 d3p_test(train
   SOURCES config_test.cc schedule_test.cc loader_test.cc model_test.cc parity_test.cc
-          trainer_test.cc
+          trainer_test.cc optim_test.cc
           distributed_test.cc
   DEPS d3p::train d3p::dataset ${TORCH_LIBRARIES})
 target_include_directories(train_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

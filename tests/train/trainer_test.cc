@@ -42,8 +42,10 @@ TEST(Trainer, OverfitsSmallDataset) {
   auto rows = ReadLog(c.out + "/log.jsonl");
   ASSERT_EQ(rows.size(), 400u);
   const double first = MeanLoss(rows, 0, 10), last = MeanLoss(rows, 390, 400);
-  // Measured: 0.91 -> 0.46 in 400 steps of this model. The target (10x within a few
-  // hundred CPU steps) is not reached; this asserts the measured fall with a margin.
+  // Measured: 0.91 -> 0.46 in 400 steps of this model (2x; mean of the first 10 logged steps
+  // vs the last 10). The target (10x within a few hundred CPU steps) is not reached:
+  // the DDPM eps loss of the UNet at batch 8 is the limit, not DKO, lr, warmup or augmentation
+  // (docs/train.md, "Overfitting a small dataset"). This asserts the measured fall with a margin.
   EXPECT_LT(last * 1.6, first) << "first " << first << " last " << last;
   EXPECT_TRUE(std::filesystem::exists(c.out + "/checkpoint.pt"));
   EXPECT_GT(std::filesystem::file_size(c.out + "/curves.png"), 1000u);
