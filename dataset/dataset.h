@@ -41,7 +41,15 @@ struct CameraFrames {
   int height = 0;               // pixels
   int width = 0;                // pixels
   std::vector<uint8_t> pixels;  // [T, H, W, 3] RGB
+  // Alternative to `pixels` for long episodes: [T] frames, each [H, W, 3] RGB compressed by
+  // CompressFrame at the file's zstd level, so an episode never holds its raw pixels.
+  // Set one of the two; the file gets the same bytes either way.
+  std::vector<std::vector<uint8_t>> zstd_frames;
 };
+
+// One frame as the writer stores it (a zstd frame, `zstd_level` 1..22), for
+// CameraFrames::zstd_frames. Thread-safe.
+std::vector<uint8_t> CompressFrame(const uint8_t* rgb, size_t bytes, int zstd_level);
 
 // One demonstration, as ingest produces it and the writer consumes it.
 struct Episode {
@@ -88,6 +96,9 @@ class Writer {
   // Adds one episode. Throws std::invalid_argument naming the episode and field when shapes
   // disagree with the file (cameras, dims), timestamps do not increase, or values are not finite.
   void Add(const Episode& episode);
+  // The same, moving the zstd_frames out of `episode` instead of copying them (the rest of
+  // `episode` is left as it was).
+  void Add(Episode&& episode);
   // Replaces the provenance JSON written at Finish() (e.g. once every input is hashed).
   void set_provenance_json(const std::string& json);
   // Splits to write at Finish() (name -> episode ids of this file); checked there: names valid,

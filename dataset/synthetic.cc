@@ -60,7 +60,7 @@ Episode MakeSyntheticEpisode(const SyntheticOptions& o, int index) {
   e.action = e.qpos;
   const int h = o.height, w = o.width;
   for (const char* name : {"front", "wrist"}) {
-    CameraFrames cam{name, h, w, {}};
+    CameraFrames cam{name, h, w, {}, {}};
     cam.pixels.resize(size_t(t_len) * h * w * 3);
     const bool front = std::string(name) == "front";
     std::vector<uint8_t> img(size_t(h) * w * 3);

@@ -1,4 +1,5 @@
 #include <unistd.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -192,6 +193,24 @@ void WriterCore::CheckEpisode(const Episode& e) const {
   check_finite(e.action, e.action_dim, "action");
   for (const CameraFrames& cam : e.cameras) {
     size_t want = size_t(t) * cam.height * cam.width * 3;
+    if (!cam.zstd_frames.empty()) {
+      if (!cam.pixels.empty())
+        throw std::invalid_argument(where + ": camera " + cam.name +
+                                    " has both pixels and zstd_frames");
+      if (static_cast<int64_t>(cam.zstd_frames.size()) != t)
+        throw std::invalid_argument(where + ": camera " + cam.name + " has " +
+                                    std::to_string(cam.zstd_frames.size()) +
+                                    " compressed frames for " + std::to_string(t) + " frames");
+      const unsigned long long frame_bytes = 1ull * cam.height * cam.width * 3;
+      for (int64_t i = 0; i < t; ++i) {
+        const std::vector<uint8_t>& z = cam.zstd_frames[i];
+        if (frame_bytes == 0 || ZSTD_getFrameContentSize(z.data(), z.size()) != frame_bytes)
+          throw std::invalid_argument(where + ": camera " + cam.name + " compressed frame " +
+                                      std::to_string(i) + " is not a zstd frame of H*W*3 = " +
+                                      std::to_string(frame_bytes) + " bytes");
+      }
+      continue;
+    }
     if (cam.pixels.size() != want)
       throw std::invalid_argument(where + ": camera " + cam.name + " has " +
                                   std::to_string(cam.pixels.size()) + " bytes, expected T*H*W*3 = " +
@@ -365,8 +384,16 @@ Writer Writer::Append(const std::string& path) {
   return Writer(std::move(impl));
 }
 
-void Writer::Add(const Episode& episode) {
-  internal::WriterCore& core = *impl_->core;
+std::vector<uint8_t> CompressFrame(const uint8_t* rgb, size_t bytes, int zstd_level) {
+  if (zstd_level < 1 || zstd_level > 22)
+    throw std::invalid_argument("zstd level " + std::to_string(zstd_level) + " is not in 1..22");
+  return internal::ZstdCompress(rgb, bytes, zstd_level);
+}
+
+namespace {
+
+// `movable` (the same episode, or null): move its compressed frames instead of copying them.
+void AddEpisode(internal::WriterCore& core, const Episode& episode, Episode* movable) {
   core.CheckEpisode(episode);
   std::vector<CameraInfo> cams;
   for (const CameraFrames& c : episode.cameras) cams.push_back({c.name, c.height, c.width});
@@ -374,8 +401,15 @@ void Writer::Add(const Episode& episode) {
                  core.path() + ": episode " + std::to_string(core.num_episodes()));
   internal::CompressedEpisode ce;
   ce.num_frames = episode.num_frames;
-  for (const CameraFrames& c : episode.cameras)
-    ce.chunks.push_back(core.CompressCamera(c, episode.num_frames));
+  for (size_t i = 0; i < episode.cameras.size(); ++i) {
+    const CameraFrames& c = episode.cameras[i];
+    if (c.zstd_frames.empty())
+      ce.chunks.push_back(core.CompressCamera(c, episode.num_frames));
+    else if (movable)
+      ce.chunks.push_back(std::move(movable->cameras[i].zstd_frames));
+    else
+      ce.chunks.push_back(c.zstd_frames);
+  }
   ce.qpos = episode.qpos;
   ce.action = episode.action;
   ce.timestamp_ns = episode.timestamp_ns;
@@ -383,6 +417,14 @@ void Writer::Add(const Episode& episode) {
   ce.success = episode.success;
   core.AddCompressed(ce);
 }
+
+}  // namespace
+
+void Writer::Add(const Episode& episode) {
+  AddEpisode(*impl_->core, episode, nullptr);
+}
+
+void Writer::Add(Episode&& episode) { AddEpisode(*impl_->core, episode, &episode); }
 
 void Writer::set_provenance_json(const std::string& json) {
   impl_->core->set_provenance_json(json);

@@ -247,7 +247,7 @@ IngestReport Ingest(const IngestOptions& o) {
       bool ok = d.ok;
       if (ok) {
         try {
-          writer.Add(d.episode);
+          writer.Add(std::move(d.episode));  // takes its compressed frames, keeps the rest
         } catch (const std::invalid_argument& e) {
           ok = false;
           d.error = e.what();

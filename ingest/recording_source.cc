@@ -251,13 +251,13 @@ class RecordingSource : public Source {
     std::vector<std::map<int64_t, std::vector<int64_t>>> needed(ncam);  // ordinal -> ticks
     for (size_t c = 0; c < ncam; ++c)
       for (int64_t k = 0; k < T; ++k) needed[c][cam_ordinal[c][sync.index[c][k]]].push_back(k);
+    // Each frame is compressed as soon as it is decoded (the writer stores exactly these
+    // bytes), so a long recording never holds its raw pixels: memory is the compressed episode.
     ep.cameras.resize(ncam);
     for (size_t c = 0; c < ncam; ++c) {
       ep.cameras[c].name = m_.cameras[c].first;
-      if (o_.image_size > 0) {
-        ep.cameras[c].height = ep.cameras[c].width = o_.image_size;
-        ep.cameras[c].pixels.resize(static_cast<size_t>(T) * o_.image_size * o_.image_size * 3);
-      }
+      ep.cameras[c].zstd_frames.resize(static_cast<size_t>(T));
+      if (o_.image_size > 0) ep.cameras[c].height = ep.cameras[c].width = o_.image_size;
     }
     if (ncam > 0) {
       std::fill(cam_count.begin(), cam_count.end(), 0);
@@ -280,10 +280,9 @@ class RecordingSource : public Source {
                                              Stamp(msg.log_time_ns) + " (log time): " + e.what());
                   }
                   dataset::CameraFrames& cf = ep.cameras[c];
-                  if (cf.pixels.empty()) {
+                  if (cf.height == 0) {
                     cf.height = img.height;
                     cf.width = img.width;
-                    cf.pixels.resize(static_cast<size_t>(T) * img.height * img.width * 3);
                   } else if (cf.height != img.height || cf.width != img.width) {
                     throw std::runtime_error(path_ + ": " + tm.name + ": frame size " +
                                              std::to_string(img.width) + "x" +
@@ -292,9 +291,11 @@ class RecordingSource : public Source {
                                              std::to_string(cf.height) +
                                              " (use --image-size to resize)");
                   }
-                  size_t frame = img.pixels.size();
-                  for (int64_t k : it->second)
-                    std::copy(img.pixels.begin(), img.pixels.end(), cf.pixels.begin() + k * frame);
+                  std::vector<uint8_t> z = dataset::CompressFrame(
+                      img.pixels.data(), img.pixels.size(), o_.writer.zstd_level);
+                  for (size_t j = 0; j + 1 < it->second.size(); ++j)
+                    cf.zstd_frames[it->second[j]] = z;
+                  cf.zstd_frames[it->second.back()] = std::move(z);
                   needed[c].erase(it);
                 });
       for (size_t c = 0; c < ncam; ++c)

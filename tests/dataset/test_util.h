@@ -37,7 +37,7 @@ inline Episode MakeEpisode(int64_t t_len, int salt, int h = 6, int w = 5, int ca
   e.action_dim = da;
   e.source = "test#" + std::to_string(salt);
   for (int k = 0; k < cams; ++k) {
-    CameraFrames c{"cam" + std::to_string(k), h, w, {}};
+    CameraFrames c{"cam" + std::to_string(k), h, w, {}, {}};
     for (int64_t t = 0; t < t_len; ++t)
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)

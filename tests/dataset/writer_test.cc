@@ -146,6 +146,62 @@ TEST(Writer, AppendAddsEpisodesAndRecomputesIndexAndStats) {
   EXPECT_TRUE(Validate(path).empty());
 }
 
+// Ingest of long recordings hands the writer frames it compressed itself; the file must not
+// tell the difference.
+Episode Precompressed(Episode e, int level) {
+  for (CameraFrames& c : e.cameras) {
+    const size_t frame = size_t(c.height) * c.width * 3;
+    for (int64_t t = 0; t < e.num_frames; ++t)
+      c.zstd_frames.push_back(CompressFrame(c.pixels.data() + t * frame, frame, level));
+    c.pixels.clear();
+  }
+  return e;
+}
+
+TEST(Writer, PrecompressedFramesGiveTheSameBytes) {
+  TempDir dir;
+  const int level = SmallOptions().zstd_level;
+  {
+    Writer w = Writer::Create(dir / "raw.h5", SmallOptions());
+    w.Add(MakeEpisode(5, 0));
+    w.Add(MakeEpisode(6, 3));
+    w.Finish();
+  }
+  {
+    Writer w = Writer::Create(dir / "pre.h5", SmallOptions());
+    const Episode first = Precompressed(MakeEpisode(5, 0), level);
+    w.Add(first);                                        // copied
+    w.Add(Precompressed(MakeEpisode(6, 3), level));      // moved
+    w.Finish();
+  }
+  EXPECT_EQ(Slurp(dir / "raw.h5"), Slurp(dir / "pre.h5"));
+}
+
+TEST(Writer, RejectsPrecompressedFramesOfTheWrongShape) {
+  TempDir dir;
+  Writer w = Writer::Create(dir / "a.h5", SmallOptions());
+  auto message = [&](const Episode& e) {
+    try {
+      w.Add(e);
+    } catch (const std::invalid_argument& ex) {
+      return std::string(ex.what());
+    }
+    return std::string("no error");
+  };
+  const int level = SmallOptions().zstd_level;
+  Episode fewer = Precompressed(MakeEpisode(5, 0), level);
+  fewer.cameras[0].zstd_frames.pop_back();
+  EXPECT_NE(message(fewer).find("4 compressed frames for 5 frames"), std::string::npos);
+  Episode small = Precompressed(MakeEpisode(5, 0), level);
+  std::vector<uint8_t> half(9, 1);
+  small.cameras[1].zstd_frames[2] = CompressFrame(half.data(), half.size(), level);
+  EXPECT_NE(message(small).find("compressed frame 2 is not a zstd frame"), std::string::npos);
+  Episode junk = Precompressed(MakeEpisode(5, 0), level);
+  junk.cameras[0].zstd_frames[1] = {1, 2, 3};
+  EXPECT_NE(message(junk).find("compressed frame 1"), std::string::npos);
+  EXPECT_EQ(w.num_episodes(), 0);
+}
+
 TEST(Writer, RejectsInconsistentEpisodesNamingTheField) {
   TempDir dir;
   Writer w = Writer::Create(dir / "a.h5", SmallOptions());

@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
       ep.success = static_cast<int8_t>(e % 2);
       const int sizes[2][2] = {{12, 10}, {7, 9}};
       for (int k = 0; k < 2; ++k) {
-        d3p::dataset::CameraFrames c{"cam" + std::to_string(k), sizes[k][0], sizes[k][1], {}};
+        d3p::dataset::CameraFrames c{"cam" + std::to_string(k), sizes[k][0], sizes[k][1], {}, {}};
         for (int t = 0; t < ep.num_frames; ++t)
           for (int y = 0; y < c.height; ++y)
             for (int x = 0; x < c.width; ++x)
