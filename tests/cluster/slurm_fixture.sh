@@ -9,6 +9,7 @@ what=$1 src=$2 marker=$3
 local_sh=$src/slurm/local.sh
 case $what in
   start)
+    mkdir -p "$(dirname "$marker")"   # ctest may run this before any test made test-work/
     rm -f "$marker"
     if "$local_sh" status >/dev/null 2>&1; then
       echo "slurm fixture: reusing the running local Slurm"
@@ -19,7 +20,7 @@ case $what in
            "machine with slurm-wlm and munge (make deps); see the error above" >&2
       exit 1
     fi
-    touch "$marker"
+    touch "$marker" || { "$local_sh" stop; exit 1; }
     ;;
   stop)
     if [[ -e $marker ]]; then
