@@ -29,24 +29,30 @@ double MeanLoss(const std::vector<LogRow>& rows, size_t from, size_t to) {
   return s / double(to - from);
 }
 
-TEST(Trainer, OverfitsSmallDataset) {
+// The tiny preset itself (2.47 M parameters, 64 px) overfits a small dataset: its total loss
+// falls >= 10x (mean of the first 10 logged steps vs the last 10). The fall is slow for the
+// first few hundred steps (the DDPM eps loss of the UNet at batch 8 sits near 1 while it learns
+// to read eps out of x_k, docs/train.md) and steady after: in this run (cosine over 1500 steps,
+// lr 1e-3, 20 warm-up steps, 2 episodes) 4.2x at step 400, 11x at 800, 14x at 1000, 20x at
+// 1500. About 2 minutes on 2 quiet cores.
+TEST(Trainer, TinyPresetOverfitsSmallDatasetTenfold) {
   const std::string dir = testing::TempDir("overfit");
-  TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
-  c.steps = 400;
-  c.lr = 4e-3;
+  TrainConfig c = LoadPreset("tiny");
+  c.data = testing::MakeData(dir, 2, 64);
+  c.out = dir + "/run";
+  c.steps = 1500;
+  c.lr = 1e-3;
   c.warmup_steps = 20;
   c.batch_size = 8;
-  c.checkpoint_every = 1000;
+  c.log_every = 1;
+  c.val_every = 100000;
+  c.checkpoint_every = 100000;
   TrainResult r = Train(c, false);
-  EXPECT_EQ(r.steps_done, 400);
+  EXPECT_EQ(r.steps_done, 1500);
   auto rows = ReadLog(c.out + "/log.jsonl");
-  ASSERT_EQ(rows.size(), 400u);
-  const double first = MeanLoss(rows, 0, 10), last = MeanLoss(rows, 390, 400);
-  // Measured: 0.91 -> 0.46 in 400 steps of this model (2x; mean of the first 10 logged steps
-  // vs the last 10). The target (10x within a few hundred CPU steps) is not reached:
-  // the DDPM eps loss of the UNet at batch 8 is the limit, not DKO, lr, warmup or augmentation
-  // (docs/train.md, "Overfitting a small dataset"). This asserts the measured fall with a margin.
-  EXPECT_LT(last * 1.6, first) << "first " << first << " last " << last;
+  ASSERT_EQ(rows.size(), 1500u);
+  const double first = MeanLoss(rows, 0, 10), last = MeanLoss(rows, 1490, 1500);
+  EXPECT_GE(first / last, 10.0) << "first " << first << " last " << last;
   EXPECT_TRUE(std::filesystem::exists(c.out + "/checkpoint.pt"));
   EXPECT_GT(std::filesystem::file_size(c.out + "/curves.png"), 1000u);
   for (const char* k : {"loss", "ddpm_now", "ddpm_ahead", "dko_kvp", "dko_fea", "reg", "lr",
