@@ -119,6 +119,26 @@ void CheckSameConfig(const TrainConfig& saved, const TrainConfig& now, const std
                                   la + "', now '" + lb + "'");
 }
 
+// The schedule's alphas_cumprod as a float tensor on `dev`.
+torch::Tensor AlphasCumprod(const NoiseSchedule& sched, const torch::Device& dev) {
+  return torch::tensor(std::vector<double>(sched.alphas_cumprod.begin(),
+                                           sched.alphas_cumprod.end()))
+      .to(torch::kFloat)
+      .to(dev);
+}
+
+// A random batch with the shapes of `c` (chunk length l), for the step benchmarks.
+TensorBatch RandomBatch(const TrainConfig& c, int dq, int da, int l, const torch::Device& dev) {
+  const int v = int(c.cameras.size()), s = c.image_size, b = c.batch_size;
+  TensorBatch batch;
+  batch.images = torch::rand({b, 2, v, 3, s, s}).to(dev);
+  if (c.augment && c.dko) batch.aug_images = torch::rand({b, 2, v, 3, s, s}).to(dev);
+  batch.qpos = torch::randn({b, 2, dq}).to(dev) * 0.3;
+  batch.action = torch::randn({b, 2, l, da}).to(dev) * 0.3;
+  batch.pad = torch::zeros({b, 2, l}).to(dev);
+  return batch;
+}
+
 // Mean EMA loss over the val split (fixed windows, draws keyed apart from training).
 // `batch`: the global batch (per-rank batch x world size), so that the figure does not depend
 // on how the run is split.
@@ -272,10 +292,7 @@ TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& 
     log.open(log_path, std::ios::app);
   }
   const NoiseSchedule sched = MakeNoiseSchedule(c.diffusion_steps);
-  torch::Tensor ab = torch::tensor(std::vector<double>(sched.alphas_cumprod.begin(),
-                                                       sched.alphas_cumprod.end()))
-                         .to(torch::kFloat)
-                         .to(dev);
+  torch::Tensor ab = AlphasCumprod(sched, dev);
   SignalScope signals;
   TrainResult result;
   result.checkpoint = ckpt;
@@ -437,19 +454,10 @@ std::vector<double> BenchSteps(const TrainConfig& config, int dq, int da, int wa
                                         .betas({c.beta1, c.beta2})
                                         .eps(c.adam_eps)
                                         .weight_decay(c.weight_decay));
-  const int v = int(c.cameras.size()), s = c.image_size, b = c.batch_size, l = 16;
+  const int b = c.batch_size, l = 16;
   torch::manual_seed(c.seed);
-  TensorBatch batch;
-  batch.images = torch::rand({b, 2, v, 3, s, s}).to(dev);
-  if (c.augment && c.dko) batch.aug_images = torch::rand({b, 2, v, 3, s, s}).to(dev);
-  batch.qpos = torch::randn({b, 2, dq}).to(dev) * 0.3;
-  batch.action = torch::randn({b, 2, l, da}).to(dev) * 0.3;
-  batch.pad = torch::zeros({b, 2, l}).to(dev);
-  auto sched = MakeNoiseSchedule(c.diffusion_steps);
-  torch::Tensor ab = torch::tensor(std::vector<double>(sched.alphas_cumprod.begin(),
-                                                       sched.alphas_cumprod.end()))
-                         .to(torch::kFloat)
-                         .to(dev);
+  TensorBatch batch = RandomBatch(c, dq, da, l, dev);
+  torch::Tensor ab = AlphasCumprod(MakeNoiseSchedule(c.diffusion_steps), dev);
   std::vector<double> times;
   for (int i = 0; i < warmup + steps; ++i) {
     const double t0 = Now();
@@ -495,19 +503,10 @@ std::vector<ParallelStepTime> BenchStepsParallel(const TrainConfig& config, int 
     group = std::make_unique<Group>(parallel, dev);
     group->Broadcast(AllParameters(model));
   }
-  const int v = int(c.cameras.size()), s = c.image_size, b = c.batch_size, l = 16;
+  const int b = c.batch_size, l = 16;
   torch::manual_seed(c.seed + uint64_t(parallel.launch.rank));
-  TensorBatch batch;
-  batch.images = torch::rand({b, 2, v, 3, s, s}).to(dev);
-  if (c.augment && c.dko) batch.aug_images = torch::rand({b, 2, v, 3, s, s}).to(dev);
-  batch.qpos = torch::randn({b, 2, dq}).to(dev) * 0.3;
-  batch.action = torch::randn({b, 2, l, da}).to(dev) * 0.3;
-  batch.pad = torch::zeros({b, 2, l}).to(dev);
-  auto sched = MakeNoiseSchedule(c.diffusion_steps);
-  torch::Tensor ab = torch::tensor(std::vector<double>(sched.alphas_cumprod.begin(),
-                                                       sched.alphas_cumprod.end()))
-                         .to(torch::kFloat)
-                         .to(dev);
+  TensorBatch batch = RandomBatch(c, dq, da, l, dev);
+  torch::Tensor ab = AlphasCumprod(MakeNoiseSchedule(c.diffusion_steps), dev);
   std::vector<ParallelStepTime> times;
   for (int i = 0; i < warmup + steps; ++i) {
     if (group) group->SetStep(i);
