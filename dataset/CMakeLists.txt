@@ -1,7 +1,7 @@
 d3p_module(dataset
-  SOURCES h5.cc zstd_filter.cc writer.cc reader.cc info.cc stats.cc splits.cc validate.cc
-          merge.cc synthetic.cc
-  PRIVATE_DEPS HDF5::HDF5 PkgConfig::ZSTD Threads::Threads)
+  SOURCES hdf5.cc zstd_filter.cc writer.cc reader.cc info.cc stats.cc splits.cc validate.cc
+          merge.cc synthetic.cc bench.cc
+  PRIVATE_DEPS d3p::base HDF5::HDF5 PkgConfig::ZSTD Threads::Threads nlohmann_json::nlohmann_json)
 target_link_libraries(d3p_dataset PUBLIC Threads::Threads)
 
 # The standalone HDF5 filter plugin for h5py / h5dump / HDFView (HDF5_PLUGIN_PATH).

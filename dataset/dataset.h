@@ -300,6 +300,37 @@ Episode MakeSyntheticEpisode(const SyntheticOptions& options, int index);
 void WriteSyntheticDataset(const std::string& path, const SyntheticOptions& options,
                            const WriterOptions& writer_options, const ProgressFn& progress = {});
 
+// The `d3p info --json` document of `info` (schemas/golden/*.info.json pin it): one JSON object,
+// keys in a fixed order, indented by 2 spaces, no trailing newline. A provenance that is not
+// valid JSON is kept as a string.
+std::string InfoJson(const DatasetInfo& info);
+
+// `d3p bench loader`: random windows/s of the Reader with N threads, and in the same run the
+// bare bound (raw chunk read + zstd decompress of the same frames, no window assembly) and the
+// HDF5 raw chunk reads alone. Each is the median of `repeats` runs over the same windows.
+struct BenchOptions {
+  std::string file;       // d3p dataset
+  int threads = 1;        // reader threads, >= 1
+  int64_t windows = 2000; // random windows per run, drawn once with `seed` (std::mt19937_64)
+  uint64_t seed = 0;
+  int repeats = 3;        // runs; values < 1 run once
+  std::string ids_out;    // "" or a file that gets the drawn window ids, one per line (for a peer)
+};
+struct BenchResult {
+  double windows_per_s = 0;           // Reader::Read
+  double mb_per_s = 0;                // windows_per_s x both frames' raw RGB bytes, 1e6 B
+  double bound_windows_per_s = 0;     // Reader::ReadImage of both frames of every camera
+  double bound_mb_per_s = 0;
+  double raw_read_windows_per_s = 0;  // Reader::ReadRawChunk alone, no decompression
+};
+// Throws as Reader does, and std::runtime_error "FILE: has no windows to read".
+BenchResult Bench(const BenchOptions& options);
+
+// A 16-hex-digit hash (FNV-1a 64) of the description a model depends on: frame, window and
+// episode counts, horizon, chunk, dims, cameras and sizes, qpos/action p02/p98/mean and the
+// provenance. Training stores it in checkpoints; resume and export refuse another dataset.
+std::string Fingerprint(const DatasetInfo& info);
+
 // "d3p X.Y.Z"
 std::string Version();
 

@@ -10,12 +10,14 @@
 namespace d3p::dataset {
 
 using internal::Fail;
+using internal::File;
 using internal::Handle;
+using internal::Lock;
 
 struct Reader::Impl {
   std::string path;
   DatasetInfo info;
-  Handle file;
+  File file;
   std::vector<Handle> images;       // one dataset per camera
   std::vector<bool> fast_chunks;    // chunk [1, H, W, 3] with only zstd (or no) filter
   std::vector<float> qpos, action;
@@ -38,6 +40,7 @@ namespace {
 // True when every chunk is exactly one frame and the only filter is zstd: then the reader
 // fetches raw chunks under the HDF5 lock and decompresses outside it.
 bool HasFastChunks(hid_t dset, const CameraInfo& cam) {
+  Lock lock;
   Handle dcpl(H5Dget_create_plist(dset));
   if (H5Pget_layout(dcpl) != H5D_CHUNKED) return false;
   hsize_t chunk[4];
@@ -64,22 +67,22 @@ Reader::Reader(const std::string& path, const ReaderOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.path = path;
-  std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
-  m.file = internal::OpenFile(path, false);
-  m.info = internal::ReadInfoFromFile(m.file, path);
+  Lock lock;
+  m.file = hdf5::OpenFile(path);
+  m.info = internal::ReadInfoFromFile(m.file);
   for (const CameraInfo& cam : m.info.cameras) {
-    Handle d = internal::OpenDataset(m.file, path, internal::kImages + cam.name);
-    std::vector<hsize_t> s = internal::Shape(d);
-    if (static_cast<int64_t>(s[0]) != m.info.num_frames)
+    Handle d = hdf5::OpenDataset(m.file, internal::kImages + cam.name);
+    std::vector<int64_t> s = hdf5::Dims(d);
+    if (s[0] != m.info.num_frames)
       Fail(path, internal::kImages + cam.name,
            std::to_string(s[0]) + " frames, the episode table has " +
                std::to_string(m.info.num_frames));
     m.fast_chunks.push_back(HasFastChunks(d, cam));
     m.images.push_back(std::move(d));
   }
-  m.qpos = internal::ReadFloats(m.file, path, internal::kQpos);
-  m.action = internal::ReadFloats(m.file, path, internal::kAction);
-  m.timestamps = internal::ReadInt64s(m.file, path, internal::kTimestamps);
+  m.qpos = hdf5::ReadFloats(m.file, internal::kQpos);
+  m.action = hdf5::ReadFloats(m.file, internal::kAction);
+  m.timestamps = hdf5::ReadInt64s(m.file, internal::kTimestamps);
   const int64_t n = m.info.num_frames;
   if (static_cast<int64_t>(m.qpos.size()) != n * m.info.qpos_dim)
     Fail(path, internal::kQpos, "row count differs from the episode table");
@@ -103,7 +106,7 @@ Reader::Reader(const std::string& path, const ReaderOptions& options)
   if (options.horizon > 0 || !options.episodes.empty()) {
     m.windows = BuildWindowIndex(m.info.episodes, m.horizon, options.episodes);
   } else {
-    m.windows = internal::ReadInt64s(m.file, path, internal::kWindows);
+    m.windows = hdf5::ReadInt64s(m.file, internal::kWindows);
     for (size_t i = 0; i < m.windows.size(); ++i) {
       int64_t w = m.windows[i];
       int64_t e = w >= 0 && w < n ? m.EpisodeOf(w) : -1;
@@ -118,7 +121,7 @@ Reader::Reader(Reader&&) noexcept = default;
 Reader& Reader::operator=(Reader&&) noexcept = default;
 Reader::~Reader() {
   if (impl_) {
-    std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+    Lock lock;  // closes the datasets, then the file, in one go
     impl_.reset();
   }
 }
@@ -139,7 +142,7 @@ namespace {
 bool FetchChunk(const std::string& path, const std::string& object, hid_t dset, int64_t frame,
                 std::vector<uint8_t>* out) {
   hsize_t offset[4] = {hsize_t(frame), 0, 0, 0};
-  std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+  Lock lock;
   hsize_t size = 0;
   if (H5Dget_chunk_storage_size(dset, offset, &size) < 0 || size == 0)
     Fail(path, object, "chunk of frame " + std::to_string(frame) + " is missing");
@@ -190,7 +193,7 @@ void Reader::ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) con
                (ZSTD_isError(n) ? ZSTD_getErrorName(n) : "wrong size") + ")");
     return;
   }
-  std::lock_guard<std::mutex> lock(internal::Hdf5Mutex());
+  Lock lock;
   Handle fspace(H5Dget_space(m.images[camera]));
   hsize_t start[4] = {hsize_t(frame), 0, 0, 0};
   hsize_t count[4] = {1, hsize_t(cam.height), hsize_t(cam.width), 3};

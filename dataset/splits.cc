@@ -1,10 +1,9 @@
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "dataset/dataset.h"
 #include "dataset/layout.h"
 
@@ -82,14 +81,8 @@ std::vector<std::pair<std::string, std::vector<int64_t>>> MakeSplits(int64_t n,
 void WriteSplits(const std::string& path,
                  const std::vector<std::pair<std::string, std::vector<int64_t>>>& splits) {
   using namespace internal;
-  InitHdf5();
-  const std::string partial = path + ".partial";
-  std::lock_guard<std::mutex> lock(Hdf5Mutex());
-  int64_t episodes = 0;
-  {
-    Handle f = OpenFile(path, false);
-    episodes = static_cast<int64_t>(ReadInfoFromFile(f, path).episodes.size());
-  }
+  const int64_t episodes =
+      static_cast<int64_t>(ReadInfoFromFile(hdf5::OpenFile(path)).episodes.size());
   for (const auto& [name, ids] : splits) {
     CheckName("split", name);
     for (int64_t id : ids)
@@ -97,19 +90,14 @@ void WriteSplits(const std::string& path,
         throw std::invalid_argument("split " + name + ": episode " + std::to_string(id) +
                                     " does not exist (" + std::to_string(episodes) + " episodes)");
   }
-  CopyFile(path, partial);
-  try {
-    Handle f = OpenFile(partial, true);
-    DeleteIfExists(f, kSplits);
-    CreateGroups(f, kSplits);
-    for (const auto& [name, ids] : splits) WriteInt64s(f, kSplits + "/" + name, ids);
-    H5Fflush(f, H5F_SCOPE_GLOBAL);
-    f.Reset();
-    FsyncAndRename(partial, path);
-  } catch (...) {
-    unlink(partial.c_str());
-    throw;
-  }
+  base::ReplaceAtomic(path, [&](const std::string& partial) {
+    CopyFile(path, partial);
+    File f = hdf5::OpenFile(partial, hdf5::Mode::kReadWrite);
+    hdf5::DeleteIfExists(f, kSplits);
+    hdf5::CreateGroups(f, kSplits);
+    for (const auto& [name, ids] : splits) hdf5::WriteInt64s(f, kSplits + "/" + name, ids);
+    f.Flush();
+  });
 }
 
 }  // namespace d3p::dataset

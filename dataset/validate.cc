@@ -10,6 +10,7 @@
 namespace d3p::dataset {
 namespace {
 
+using internal::File;
 using internal::Handle;
 
 class Checker {
@@ -75,12 +76,13 @@ void CheckStats(Checker& ck, const std::string& stream, const Stats& stored,
 
 std::vector<Problem> Validate(const std::string& path, const ValidateOptions& options) {
   using namespace internal;
+  using namespace hdf5;  // NOLINT: the HDF5 layer's helpers
   std::vector<Problem> problems;
   Checker ck(&problems);
-  std::lock_guard<std::mutex> lock(Hdf5Mutex());
-  Handle f = OpenFile(path, false);
+  Lock lock;  // the raw chunk checks below call the C API
+  File f = OpenFile(path);
   DatasetInfo info;
-  if (!ck.Try("/", [&] { info = ReadInfoFromFile(f, path, false); })) return problems;
+  if (!ck.Try("/", [&] { info = ReadInfoFromFile(f, false); })) return problems;
   if (info.format_version != kFormatVersion)
     ck.Add("/", "format_version " + std::to_string(info.format_version) + " (this d3p reads " +
                     std::to_string(kFormatVersion) + ")");
@@ -110,9 +112,9 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
   // Streams: same frame count everywhere, finite values.
   std::vector<float> qpos, action;
   std::vector<int64_t> ts;
-  ck.Try(kQpos, [&] { qpos = ReadFloats(f, path, kQpos); });
-  ck.Try(kAction, [&] { action = ReadFloats(f, path, kAction); });
-  ck.Try(kTimestamps, [&] { ts = ReadInt64s(f, path, kTimestamps); });
+  ck.Try(kQpos, [&] { qpos = ReadFloats(f, kQpos); });
+  ck.Try(kAction, [&] { action = ReadFloats(f, kAction); });
+  ck.Try(kTimestamps, [&] { ts = ReadInt64s(f, kTimestamps); });
   auto rows = [&](const std::string& object, size_t size, int dim) {
     if (dim > 0 && static_cast<int64_t>(size) != n * dim)
       ck.Add(object, std::to_string(size / dim) + " rows, the episode table has " +
@@ -122,8 +124,8 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
   rows(kAction, action.size(), info.action_dim);
   rows(kTimestamps, ts.size(), 1);
   for (const CameraInfo& cam : info.cameras) {
-    Handle d = OpenDataset(f, path, kImages + cam.name);
-    int64_t frames = static_cast<int64_t>(Shape(d)[0]);
+    Handle d = OpenDataset(f, kImages + cam.name);
+    int64_t frames = Dims(d)[0];
     if (frames != n)
       ck.Add(kImages + cam.name, std::to_string(frames) + " frames, the episode table has " +
                                      std::to_string(n));
@@ -159,7 +161,7 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
 
   // Windows: inside episodes, and exactly the index for h.
   std::vector<int64_t> windows;
-  if (ck.Try(kWindows, [&] { windows = ReadInt64s(f, path, kWindows); }) && info.horizon >= 1) {
+  if (ck.Try(kWindows, [&] { windows = ReadInt64s(f, kWindows); }) && info.horizon >= 1) {
     std::vector<int64_t> want = BuildWindowIndex(info.episodes, info.horizon);
     if (windows != want) {
       std::set<int64_t> have(windows.begin(), windows.end());
@@ -195,12 +197,12 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
     std::vector<uint8_t> raw, pix;
     for (const CameraInfo& cam : info.cameras) {
       const std::string object = kImages + cam.name;
-      Handle d = OpenDataset(f, path, object);
+      Handle d = OpenDataset(f, object);
       const size_t bytes = size_t(cam.height) * cam.width * 3;
       pix.resize(bytes);
       int64_t bad = 0;
       std::string first;
-      int64_t frames = std::min<int64_t>(n, static_cast<int64_t>(Shape(d)[0]));
+      int64_t frames = std::min<int64_t>(n, Dims(d)[0]);
       // d3p writes one zstd chunk per frame; any other layout is read through HDF5.
       bool per_frame = false;
       {

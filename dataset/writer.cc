@@ -3,15 +3,46 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <thread>
 
+#include "base/base.h"
 #include "dataset/dataset.h"
 #include "dataset/layout.h"
 #include "dataset/writer_core.h"
 
 namespace d3p::dataset {
 namespace internal {
+
+using namespace hdf5;  // NOLINT: the HDF5 layer's helpers
+
+std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level) {
+  // One compression context and one worst-case scratch buffer per thread: a fresh context per
+  // frame costs more than compressing a small frame, and returning a buffer sized for the worst
+  // case would keep about twice the raw bytes alive per frame. Same bytes as ZSTD_compress.
+  struct Scratch {
+    std::unique_ptr<ZSTD_CCtx, size_t (*)(ZSTD_CCtx*)> cctx{ZSTD_createCCtx(), ZSTD_freeCCtx};
+    std::vector<uint8_t> buffer;
+  };
+  thread_local Scratch scratch;
+  if (!scratch.cctx) throw std::runtime_error("zstd: cannot create a compression context");
+  size_t bound = ZSTD_compressBound(size);
+  if (scratch.buffer.size() < bound) scratch.buffer.resize(bound);
+  size_t n = ZSTD_compressCCtx(scratch.cctx.get(), scratch.buffer.data(), bound, data, size, level);
+  if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
+  return std::vector<uint8_t>(scratch.buffer.begin(), scratch.buffer.begin() + n);
+}
+
+void CopyFile(const std::string& from, const std::string& to) {
+  std::ifstream in(from, std::ios::binary);
+  if (!in) throw std::runtime_error(from + ": cannot open for copying");
+  std::ofstream out(to, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error(to + ": cannot create");
+  out << in.rdbuf();
+  if (!out) throw std::runtime_error(to + ": write failed (disk full?)");
+}
 
 void CheckName(const std::string& what, const std::string& name) {
   bool ok = !name.empty() && name.size() <= 64;
@@ -24,7 +55,6 @@ void CheckName(const std::string& what, const std::string& name) {
 
 WriterCore::WriterCore(const std::string& path, const WriterOptions& options)
     : path_(path), partial_(path + ".partial"), options_(options) {
-  InitHdf5();
   if (options.fps <= 0 || !std::isfinite(options.fps))
     throw std::invalid_argument("fps must be > 0, got " + std::to_string(options.fps));
   if (options.horizon < 1) throw std::invalid_argument("horizon h must be >= 1");
@@ -33,19 +63,16 @@ WriterCore::WriterCore(const std::string& path, const WriterOptions& options)
     throw std::invalid_argument("zstd level must be in 1..22");
   created_by_ = Version();
   unlink(partial_.c_str());  // a stale partial from a killed run
-  Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
-  H5Pset_obj_track_times(fcpl, false);
-  hid_t f = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
-  if (f < 0) Fail(partial_, "", "cannot create (directory missing or not writable?)");
-  file_ = Handle(f);
+  file_ = CreateFile(partial_);
 }
 
 WriterCore::WriterCore(const std::string& path) : path_(path), partial_(path + ".partial") {
-  InitHdf5();
   DatasetInfo info;
   {
-    Handle f = OpenFile(path, false);
-    info = ReadInfoFromFile(f, path);
+    File f = OpenFile(path);
+    info = ReadInfoFromFile(f);
+    all_qpos_ = ReadFloats(f, kQpos);
+    all_action_ = ReadFloats(f, kAction);
   }
   options_.fps = info.fps;
   options_.horizon = info.horizon;
@@ -58,21 +85,19 @@ WriterCore::WriterCore(const std::string& path) : path_(path), partial_(path + "
   created_by_ = Version();
   unlink(partial_.c_str());
   CopyFile(path, partial_);
-  file_ = OpenFile(partial_, true);
+  file_ = OpenFile(partial_, Mode::kReadWrite);
   cameras_ = info.cameras;
   qpos_dim_ = info.qpos_dim;
   action_dim_ = info.action_dim;
   num_frames_ = info.num_frames;
   episodes_ = info.episodes;
-  all_qpos_ = ReadFloats(file_, path, kQpos);
-  all_action_ = ReadFloats(file_, path, kAction);
   layout_ready_ = !episodes_.empty();
   DeleteIfExists(file_, kSplits);
 }
 
 WriterCore::~WriterCore() {
   if (!finished_) {
-    file_.Reset();
+    file_.Close();
     unlink(partial_.c_str());
   }
 }
@@ -124,6 +149,7 @@ void WriterCore::SetLayout(const std::vector<CameraInfo>& cameras, int qpos_dim,
 }
 
 void WriterCore::CreateLayout() {
+  Lock lock;
   CreateGroups(file_, "/frames/images");
   Handle dcpl_filter_props;
   for (const CameraInfo& cam : cameras_) {
@@ -243,8 +269,10 @@ std::vector<std::vector<uint8_t>> WriterCore::CompressCamera(const CameraFrames&
 
 void WriterCore::ExtendAndWrite(const std::string& name, const void* data, hid_t mem_type,
                                 int64_t rows, int64_t row_elems) {
-  Handle d = OpenDataset(file_, partial_, name);
-  std::vector<hsize_t> dims = Shape(d);
+  Lock lock;
+  Handle d = OpenDataset(file_, name);
+  std::vector<int64_t> shape = Dims(d);
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
   hsize_t old_rows = dims[0];
   dims[0] += rows;
   if (H5Dset_extent(d, dims.data()) < 0) Fail(partial_, name, "cannot extend");
@@ -260,10 +288,11 @@ void WriterCore::ExtendAndWrite(const std::string& name, const void* data, hid_t
 }
 
 void WriterCore::AddCompressed(const CompressedEpisode& e) {
+  Lock lock;
   const int64_t t = e.num_frames;
   for (size_t c = 0; c < cameras_.size(); ++c) {
     std::string name = kImages + cameras_[c].name;
-    Handle d = OpenDataset(file_, partial_, name);
+    Handle d = OpenDataset(file_, name);
     hsize_t dims[4] = {hsize_t(num_frames_ + t), hsize_t(cameras_[c].height),
                        hsize_t(cameras_[c].width), 3};
     if (H5Dset_extent(d, dims) < 0) Fail(partial_, name, "cannot extend");
@@ -286,6 +315,13 @@ void WriterCore::AddCompressed(const CompressedEpisode& e) {
 void WriterCore::Finish() {
   if (finished_) throw std::logic_error("Writer::Finish called twice");
   if (episodes_.empty()) throw std::invalid_argument(path_ + ": no episodes to write");
+  Write();
+  base::CommitPartial(path_);
+  finished_ = true;
+}
+
+void WriterCore::Write() {
+  Lock lock;
   hid_t f = file_;
   std::vector<int64_t> start, length;
   std::vector<std::string> source;
@@ -304,7 +340,7 @@ void WriterCore::Finish() {
   std::vector<int64_t> windows = BuildWindowIndex(episodes_, options_.horizon);
   WriteInt64s(f, kWindows, windows);
   {
-    Handle g(H5Gopen2(f, kIndex.c_str(), H5P_DEFAULT));
+    Handle g = OpenGroup(file_, kIndex);
     WriteAttrInt(g, "h", options_.horizon);
     WriteAttrInt(g, "l", options_.chunk);
     WriteAttrString(g, "pad_mode", PadModeName(options_.pad_mode));
@@ -312,7 +348,7 @@ void WriterCore::Finish() {
   auto write_stats = [&](const std::string& stream, const std::vector<float>& x, int dim) {
     Stats s = ComputeStats(x, num_frames_, dim);
     std::string base = kStats + stream + "/";
-    hsize_t d = dim;
+    const int64_t d = dim;
     WriteFloats(f, base + "p02", s.p02, {d});
     WriteFloats(f, base + "p98", s.p98, {d});
     WriteFloats(f, base + "min", s.min, {d});
@@ -346,7 +382,7 @@ void WriterCore::Finish() {
   WriteStrings(f, kJointNames, options_.joint_names);
   WriteStringScalar(f, kProvenance, options_.provenance_json);
 
-  Handle root(H5Gopen2(f, "/", H5P_DEFAULT));
+  Handle root = OpenGroup(file_, "/");
   WriteAttrString(root, "format", kFormatName);
   WriteAttrInt(root, "format_version", kFormatVersion);
   WriteAttrDouble(root, "fps", options_.fps);
@@ -355,10 +391,8 @@ void WriterCore::Finish() {
   WriteAttrInt(root, "zstd_level", options_.zstd_level);
   root.Reset();
 
-  if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) Fail(partial_, "", "flush failed (disk full?)");
-  file_.Reset();
-  FsyncAndRename(partial_, path_);
-  finished_ = true;
+  file_.Flush();
+  file_.Close();
 }
 
 }  // namespace internal

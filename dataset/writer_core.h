@@ -7,9 +7,12 @@
 #include <vector>
 
 #include "dataset/dataset.h"
-#include "dataset/h5.h"
+#include "dataset/layout.h"
 
 namespace d3p::dataset::internal {
+
+// zstd of a buffer at `level`, the bytes ZSTD_compress gives (H5Dwrite_chunk's input).
+std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level);
 
 // One episode whose image frames are already zstd-compressed chunks.
 struct CompressedEpisode {
@@ -22,6 +25,8 @@ struct CompressedEpisode {
   int8_t success = -1;
 };
 
+// Every method that touches the file holds hdf5::Lock for its HDF5 calls; CompressCamera
+// (zstd on `threads` threads) and the final fsync + rename run outside it.
 class WriterCore {
  public:
   // New file: the layout is created on the first episode (its cameras and dims fix the file's).
@@ -51,13 +56,16 @@ class WriterCore {
 
  private:
   void CreateLayout();
+  // Finish's HDF5 part: the episode table, window index, stats, splits and meta; flushes and
+  // closes the partial.
+  void Write();
   void ExtendAndWrite(const std::string& dset, const void* data, hid_t mem_type, int64_t rows,
                       int64_t row_elems);
 
   std::string path_;
   std::string partial_;
   WriterOptions options_;
-  Handle file_;
+  File file_;  // PATH.partial
   bool layout_ready_ = false;
   bool finished_ = false;
   std::vector<CameraInfo> cameras_;

@@ -5,8 +5,6 @@
 
 #include <cstdlib>
 
-#include "dataset/h5.h"
-
 namespace d3p::dataset::internal {
 namespace {
 

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dataset/hdf5.h"
+
 namespace d3p::ingest::internal::sim {
 namespace fs = std::filesystem;
 
@@ -234,6 +236,46 @@ bool LooksLikeHdf5(const std::string& path) {
     if (std::memcmp(buf, kSig, 8) == 0) return true;
   }
   return false;
+}
+
+std::vector<std::string> Members(const dataset::hdf5::File& f, const std::string& group) {
+  std::vector<std::string> names = dataset::hdf5::Children(f, group);
+  std::sort(names.begin(), names.end(), NaturalLess);
+  return names;
+}
+
+void AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int64_t frames,
+                  int size, dataset::CameraFrames* cam) {
+  namespace h5 = d3p::dataset::hdf5;
+  std::vector<int64_t> dims = h5::Dims(f, dataset);
+  if (!h5::IsUint8(f, dataset)) h5::Fail(f.path(), dataset, "camera data is not uint8");
+  const bool raw = dims.size() == 4 && dims[3] == 3;
+  const bool packed = dims.size() == 2;
+  if (!raw && !packed)
+    h5::Fail(f.path(), dataset, "camera data has " + std::to_string(dims.size()) +
+                                    " dimensions; expected [T, H, W, 3] RGB or [T, L] padded "
+                                    "JPEG rows");
+  if (dims[0] < frames)
+    h5::Fail(f.path(), dataset,
+             std::to_string(dims[0]) + " images for " + std::to_string(frames) + " frames");
+  size_t row_bytes = 1;
+  for (size_t k = 1; k < dims.size(); ++k) row_bytes *= static_cast<size_t>(dims[k]);
+  const int64_t block =
+      std::max<int64_t>(1, static_cast<int64_t>((64u << 20) / std::max<size_t>(row_bytes, 1)));
+  for (int64_t t0 = 0; t0 < frames; t0 += block) {
+    const int64_t cnt = std::min(block, frames - t0);
+    std::vector<uint8_t> buf = h5::ReadRowsU8(f, dataset, t0, cnt);
+    for (int64_t k = 0; k < cnt; ++k) {
+      const std::string where = f.path() + ": " + dataset + "[" + std::to_string(t0 + k) + "]";
+      const uint8_t* row = buf.data() + k * row_bytes;
+      if (raw) {
+        AppendFrame(row, static_cast<int>(dims[1]), static_cast<int>(dims[2]), size, cam, where);
+      } else {
+        Image im = DecodeImageBytes(row, row_bytes, where);
+        AppendFrame(im.rgb.data(), im.height, im.width, size, cam, where);
+      }
+    }
+  }
 }
 
 }  // namespace d3p::ingest::internal::sim

@@ -1,5 +1,6 @@
 // Internal: what the simulated-demo readers (RLBench, robomimic, ALOHA, D3P HDF5) share:
 // image decode and resize, the action conventions, timestamps, natural-order file listing,
+// the two HDF5 reads on top of dataset/hdf5.h (natural-order group members, camera datasets),
 // and the Format entries they register in formats.cc.
 #pragma once
 
@@ -8,6 +9,10 @@
 #include <vector>
 
 #include "ingest/source.h"
+
+namespace d3p::dataset::hdf5 {
+class File;  // dataset/hdf5.h, included by the HDF5 readers' .cc files
+}
 
 namespace d3p::ingest::internal {
 
@@ -68,6 +73,17 @@ void RejectRecordingFields(const Mapping& m, const std::string& format);
 std::vector<std::string> ListHdf5Files(const std::string& dir);
 // True when `path` starts with the HDF5 signature (at 0, 512, 1024, ... as HDF5 allows).
 bool LooksLikeHdf5(const std::string& path);
+
+// The members of HDF5 group `group` in natural order (demo_2 before demo_10). Throws as
+// dataset::hdf5::Children.
+std::vector<std::string> Members(const dataset::hdf5::File& f, const std::string& group);
+// Appends the first `frames` images of camera dataset `dataset` to `cam` (resized as
+// AppendFrame does). Layouts: uint8 [T, H, W, 3] RGB, or uint8 [T, L] holding one JPEG/PNG per
+// row zero-padded to L (ACT++ / mobile-ALOHA `compress`; decoded as their loader does, the
+// padding ignored by the decoder). Reads blocks of rows of at most ~64 MB under the HDF5 lock
+// and decodes them outside it. Throws std::runtime_error "FILE: DATASET[: ROW]: problem".
+void AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int64_t frames,
+                  int size, dataset::CameraFrames* cam);
 
 }  // namespace sim
 }  // namespace d3p::ingest::internal

@@ -3,18 +3,19 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "dataset/hdf5.h"
 #include "ingest/sim/common.h"
-#include "ingest/sim/h5.h"
 
 namespace d3p::ingest::internal::sim {
 namespace {
 
 namespace fs = std::filesystem;
+namespace h5 = dataset::hdf5;
 
 bool IsLayoutFile(const std::string& path, const EpisodeLayout& layout) {
   if (!LooksLikeHdf5(path)) return false;
   try {
-    h5::File f = h5::Open(path);
+    h5::File f = h5::OpenFile(path);
     return h5::IsDataset(f, layout.marker);
   } catch (const std::exception&) {
     return false;
@@ -48,13 +49,13 @@ class EpisodeFilesSource : public Source {
     for (const std::string& file : files) {
       h5::File f;
       try {
-        f = h5::Open(file);
+        f = h5::OpenFile(file);
       } catch (const std::exception&) {
         continue;
       }
       if (!h5::IsDataset(f, layout_.marker)) continue;
       std::vector<std::string> fields =
-          h5::IsGroup(f, layout_.qpos_group) ? h5::Children(f, layout_.qpos_group) : std::vector<std::string>{};
+          h5::IsGroup(f, layout_.qpos_group) ? Members(f, layout_.qpos_group) : std::vector<std::string>{};
       for (const std::string& k : keys_) {
         std::string ds = layout_.qpos_group + "/" + k;
         if (!h5::IsDataset(f, ds))
@@ -66,7 +67,7 @@ class EpisodeFilesSource : public Source {
         for (std::string& s : layout_.names(k, n)) joint_names_.push_back(std::move(s));
       }
       std::vector<std::string> cams =
-          h5::IsGroup(f, layout_.images) ? h5::Children(f, layout_.images) : std::vector<std::string>{};
+          h5::IsGroup(f, layout_.images) ? Members(f, layout_.images) : std::vector<std::string>{};
       if (!options_.mapping.cameras.empty()) {
         cameras_ = options_.mapping.cameras;
         for (const auto& [name, src] : cameras_)
@@ -84,7 +85,7 @@ class EpisodeFilesSource : public Source {
   }
 
   dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report, std::vector<Issue>*) override {
-    h5::File f = h5::Open(ref.key);
+    h5::File f = h5::OpenFile(ref.key);
     if (!h5::IsDataset(f, layout_.marker))
       throw std::runtime_error(ref.key + ": no " + layout_.marker + " (not a " + layout_.format +
                                " episode file)");
@@ -95,7 +96,7 @@ class EpisodeFilesSource : public Source {
     std::vector<int> widths;
     auto read = [&](const std::string& ds) {
       std::vector<int64_t> d;
-      std::vector<float> v = h5::ReadFloats(f, ds, &d);
+      std::vector<float> v = h5::ReadAsFloats(f, ds, &d);
       if (d.empty() || d[0] < 1) throw std::runtime_error(ref.key + ": " + ds + ": empty or scalar");
       if (n < 0) n = d[0];
       if (d[0] != n)
@@ -122,7 +123,7 @@ class EpisodeFilesSource : public Source {
     for (const auto& [name, src] : cameras_) {
       dataset::CameraFrames cam;
       cam.name = name;
-      h5::AppendCamera(f, layout_.images + "/" + src, n, options_.image_size, &cam);
+      AppendCamera(f, layout_.images + "/" + src, n, options_.image_size, &cam);
       e.cameras.push_back(std::move(cam));
     }
     StreamReport sr;

@@ -10,24 +10,26 @@
 // because a d3p episode belongs to at most one split. fps: env_args control_freq if recorded,
 // else --rate.
 #include <algorithm>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 
+#include "dataset/hdf5.h"
 #include "ingest/sim/common.h"
-#include "ingest/sim/h5.h"
 
 namespace d3p::ingest::internal {
 namespace {
 
+namespace h5 = dataset::hdf5;
+using sim::Members;
+
 bool Detect(const std::string& path) {
   if (!sim::LooksLikeHdf5(path)) return false;
   try {
-    sim::h5::File f = sim::h5::Open(path);
-    if (!sim::h5::IsGroup(f, "/data")) return false;
-    for (const std::string& c : sim::h5::Children(f, "/data"))
-      if (c.rfind("demo", 0) == 0 && sim::h5::IsGroup(f, "/data/" + c)) return true;
+    h5::File f = h5::OpenFile(path);
+    if (!h5::IsGroup(f, "/data")) return false;
+    for (const std::string& c : Members(f, "/data"))
+      if (c.rfind("demo", 0) == 0 && h5::IsGroup(f, "/data/" + c)) return true;
   } catch (const std::exception&) {
   }
   return false;
@@ -36,21 +38,21 @@ bool Detect(const std::string& path) {
 class RobomimicSource : public Source {
  public:
   RobomimicSource(const std::string& path, const IngestOptions& o)
-      : path_(path), options_(o), file_(sim::h5::Open(path)) {
+      : path_(path), options_(o), file_(h5::OpenFile(path)) {
     sim::RejectRecordingFields(o.mapping, "robomimic");
   }
 
   std::vector<EpisodeRef> List() override {
-    using namespace sim::h5;
+    using namespace h5;  // NOLINT: the HDF5 layer's helpers
     if (!IsGroup(file_, "/data")) throw std::runtime_error(path_ + ": no /data group (not robomimic)");
     std::vector<std::string> demos;
-    for (const std::string& c : Children(file_, "/data"))
+    for (const std::string& c : Members(file_, "/data"))
       if (IsGroup(file_, "/data/" + c)) demos.push_back(c);
     if (demos.empty()) throw std::runtime_error(path_ + ": /data holds no demo groups");
     ReadEnvArgs();
     std::string first = "/data/" + demos.front();
     std::vector<std::string> obs_keys =
-        IsGroup(file_, first + "/obs") ? Children(file_, first + "/obs") : std::vector<std::string>{};
+        IsGroup(file_, first + "/obs") ? Members(file_, first + "/obs") : std::vector<std::string>{};
     auto has = [&](const std::string& k) {
       return std::find(obs_keys.begin(), obs_keys.end(), k) != obs_keys.end();
     };
@@ -99,14 +101,14 @@ class RobomimicSource : public Source {
 
   dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report,
                         std::vector<Issue>* issues) override {
-    using namespace sim::h5;
+    using namespace h5;  // NOLINT: the HDF5 layer's helpers
     std::string g = "/data/" + ref.key;
     if (ref.key == first_demo_)
       for (const std::string& note : notes_) issues->push_back({path_, "/mask", note});
     dataset::Episode e;
     e.source = ref.label;
     std::vector<int64_t> adims;
-    std::vector<float> actions = ReadFloats(file_, g + "/actions", &adims);
+    std::vector<float> actions = ReadAsFloats(file_, g + "/actions", &adims);
     if (adims.size() != 2 || adims[0] < 1)
       throw std::runtime_error(path_ + ": " + g + "/actions: expected [T, Da], got " +
                                std::to_string(adims.size()) + " dimensions");
@@ -116,7 +118,7 @@ class RobomimicSource : public Source {
     std::vector<int> widths;
     for (const std::string& k : keys_) {
       std::vector<int64_t> d;
-      parts.push_back(ReadFloats(file_, g + "/obs/" + k, &d));
+      parts.push_back(ReadAsFloats(file_, g + "/obs/" + k, &d));
       if (d.empty() || d[0] != n)
         throw std::runtime_error(path_ + ": " + g + "/obs/" + k + ": " +
                                  (d.empty() ? "scalar" : std::to_string(d[0]) + " rows") + " for " +
@@ -133,7 +135,7 @@ class RobomimicSource : public Source {
     for (const auto& [name, src] : cameras_) {
       dataset::CameraFrames cam;
       cam.name = name;
-      AppendCamera(file_, g + "/obs/" + src, n, options_.image_size, &cam);
+      sim::AppendCamera(file_, g + "/obs/" + src, n, options_.image_size, &cam);
       e.cameras.push_back(std::move(cam));
     }
     StreamReport sr;
@@ -150,10 +152,9 @@ class RobomimicSource : public Source {
 
  private:
   void ReadEnvArgs() {
-    bool found = false;
-    std::string text = sim::h5::ReadStringAttr(file_, "/data", "env_args", &found);
     action_kind_ = "robomimic";
-    if (!found) return;
+    if (!h5::HasAttr(file_, "/data", "env_args")) return;
+    std::string text = h5::ReadAttrString(file_, "/data", "env_args");
     nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
     if (j.is_discarded() || !j.is_object()) return;
     const nlohmann::json& kw = j.value("env_kwargs", nlohmann::json::object());
@@ -170,16 +171,15 @@ class RobomimicSource : public Source {
 
   // Filter keys as disjoint splits: train, valid (-> val), then the rest in natural order.
   std::vector<std::pair<std::string, std::set<std::string>>> ReadMasks() {
-    using namespace sim::h5;
     std::vector<std::pair<std::string, std::set<std::string>>> out;
-    if (!IsGroup(file_, "/mask")) return out;
-    std::vector<std::string> keys = Children(file_, "/mask");
+    if (!h5::IsGroup(file_, "/mask")) return out;
+    std::vector<std::string> keys = Members(file_, "/mask");
     std::stable_partition(keys.begin(), keys.end(), [](const std::string& k) { return k == "train"; });
     std::stable_partition(keys.begin() + (!keys.empty() && keys[0] == "train"), keys.end(),
                           [](const std::string& k) { return k == "valid"; });
     std::set<std::string> taken;
     for (const std::string& k : keys) {
-      std::vector<std::string> names = ReadStrings(file_, "/mask/" + k);
+      std::vector<std::string> names = h5::ReadStrings(file_, "/mask/" + k);
       std::set<std::string> members(names.begin(), names.end());
       std::string clash;
       for (const std::string& m : members)
@@ -197,7 +197,7 @@ class RobomimicSource : public Source {
 
   std::string path_;
   IngestOptions options_;
-  sim::h5::File file_;
+  h5::File file_;
   std::vector<std::string> keys_;
   std::vector<std::pair<std::string, std::string>> cameras_;
   std::vector<std::string> joint_names_, notes_;
