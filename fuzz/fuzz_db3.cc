@@ -8,7 +8,7 @@
 
 #include "ingest/image.h"
 #include "ingest/messages.h"
-#include "ingest/recording.h"
+#include "ingest/readers.h"
 
 namespace {
 

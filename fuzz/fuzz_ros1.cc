@@ -6,7 +6,7 @@
 #include "ingest/recording.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  using namespace d3p::ingest::internal;
+  using namespace d3p::ingest;
   try {
     auto rec = OpenRosbag1(ByteSource::FromMemory(data, size));
     uint64_t sum = 0;

@@ -34,7 +34,9 @@ const char* ActionName(ActionSource a) {
   return "?";
 }
 
-json OptionsJson(const IngestOptions& o) {
+// The "options" of the provenance (OptionsJson). Its keys are part of the bytes `d3p ingest`
+// writes (and of what MergeShards compares): change them only with a format note.
+json OptionsObject(const IngestOptions& o) {
   json cams = json::array();
   for (const auto& [name, src] : o.mapping.cameras) cams.push_back({{"name", name}, {"source", src}});
   return {{"format", o.format},
@@ -297,7 +299,7 @@ IngestReport Ingest(const IngestOptions& o) {
       skipped.push_back(is.message);
   json prov = {{"tool", "d3p ingest"},   {"version", dataset::Version()},
                {"inputs", inputs},       {"episodes", episodes},
-               {"skipped", skipped},     {"options", OptionsJson(o)}};
+               {"skipped", skipped},     {"options", OptionsObject(o)}};
   if (o.shard_count > 1) {
     std::vector<std::string> split_order;
     for (const auto& sp : splits) split_order.push_back(sp.first);
@@ -312,6 +314,8 @@ IngestReport Ingest(const IngestOptions& o) {
   writer.Finish();
   return report;
 }
+
+std::string OptionsJson(const IngestOptions& options) { return OptionsObject(options).dump(); }
 
 std::string ReportJson(const IngestReport& r) {
   json eps = json::array();

@@ -6,7 +6,9 @@
 // synchronized onto a control clock (recordings) and written with dataset::Writer in input
 // order, deterministically (same inputs and options, same bytes).
 //
-// Input: paths + IngestOptions. Output: the dataset file + IngestReport.
+// Input: paths + IngestOptions. Output: the dataset file + IngestReport. Recordings read message
+// by message, the MCAP writer and the conversion of one recording without a dataset are in the
+// second public header, ingest/recording.h.
 // Depends on: d3p::dataset, OpenCV, zstd, lz4, bz2, sqlite3, HDF5 (sim readers). Not torch.
 #pragma once
 
@@ -139,5 +141,38 @@ void MergeShards(const std::vector<std::string>& shards, const std::string& outp
 
 // JSON text of a report (for --report FILE.json).
 std::string ReportJson(const IngestReport& report);
+
+// The conversion options as the "options" object of the provenance Ingest writes: one line of
+// JSON, keys sorted (format, cameras [{name, source}], joints, joint_names, gripper_joints,
+// gripper, action, action_topic, episode_topic, rate_hz, tolerance_s, use_header_stamps,
+// image_size, horizon, chunk, pad_mode, zstd_level, shard [I, N], depth). Inputs, output, jobs,
+// progress and center_crop are not part of it. d3p record builds its provenance on it.
+std::string OptionsJson(const IngestOptions& options);
+
+// `d3p bench ingest`: frames/s of Ingest on a generated 640x480 two-camera JPEG recording
+// (30 Hz, JointState at 500 Hz, written with McapWriter), against the bare JPEG decode rate of
+// the same frames with the decode flag ingest picks for `image_size` (and at full size), on one
+// thread and with `jobs` recordings on `jobs` threads; interleaved runs, medians of `repeats`.
+struct BenchOptions {
+  int frames = 150;      // frames per camera, >= 1
+  int image_size = 128;  // dataset image side, pixels, >= 1
+  int repeats = 3;       // runs per figure, >= 1
+  int jobs = 2;          // recordings (and --jobs) of the scaling figure, >= 1
+  std::string dir;       // scratch folder (kept); "" = a temporary one, removed afterwards
+};
+struct BenchResult {
+  int64_t recording_bytes = 0;        // the generated MCAP
+  int64_t camera_frames = 0;          // JPEG frames in it (2 x frames)
+  double bare_decode_fps = 0;         // frames/s, decode flag of ingest
+  double full_decode_fps = 0;         // frames/s, full-size decode
+  double ingest_fps_1_thread = 0;     // camera frames/s of Ingest, 1 recording, 1 job
+  double ratio_to_bare = 0;           // median of the per-run ratios ingest / bare decode
+  double ingest_fps_jobs_serial = 0;  // `jobs` recordings, 1 job
+  double ingest_fps_jobs = 0;         // `jobs` recordings, `jobs` jobs
+  double speedup = 0;                 // median of the per-run ratios jobs / serial
+  double peak_rss_mb = 0;             // of this process (getrusage), MiB
+};
+// Throws std::invalid_argument for options out of range, and as Ingest does.
+BenchResult Bench(const BenchOptions& options);
 
 }  // namespace d3p::ingest

@@ -12,9 +12,10 @@
 
 #include "ingest/bytes.h"
 #include "ingest/codec.h"
-#include "ingest/recording.h"
+#include "ingest/readers.h"
 
-namespace d3p::ingest::internal {
+namespace d3p::ingest {
+namespace internal {
 namespace {
 
 constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
@@ -311,10 +312,6 @@ class McapRecording : public Recording {
 
 }  // namespace
 
-std::unique_ptr<Recording> OpenMcap(std::unique_ptr<ByteSource> bytes) {
-  return std::make_unique<McapRecording>(std::move(bytes));
-}
-
 bool LooksLikeMcap(const std::string& path) {
   try {
     auto b = ByteSource::OpenFile(path);
@@ -327,4 +324,10 @@ bool LooksLikeMcap(const std::string& path) {
   }
 }
 
-}  // namespace d3p::ingest::internal
+}  // namespace internal
+
+std::unique_ptr<Recording> OpenMcap(std::unique_ptr<ByteSource> bytes) {
+  return std::make_unique<internal::McapRecording>(std::move(bytes));
+}
+
+}  // namespace d3p::ingest

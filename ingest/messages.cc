@@ -132,12 +132,6 @@ Wire WireOf(const std::string& encoding) {
   throw std::runtime_error("message encoding '" + encoding + "' is not supported (cdr, ros1)");
 }
 
-std::string NormalizeType(const std::string& type) {
-  size_t slash = type.find('/');
-  if (slash == std::string::npos || type.find('/', slash + 1) != std::string::npos) return type;
-  return type.substr(0, slash) + "/msg/" + type.substr(slash + 1);
-}
-
 bool HasHeader(const std::string& type) {
   return type == "sensor_msgs/msg/Image" || type == "sensor_msgs/msg/CompressedImage" ||
          type == "sensor_msgs/msg/JointState" || type == "trajectory_msgs/msg/JointTrajectory";

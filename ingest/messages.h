@@ -9,13 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "ingest/recording.h"
+
 namespace d3p::ingest::internal {
 
 enum class Wire { kCdr, kRos1 };
 // "cdr" -> kCdr, "ros1" -> kRos1; throws std::runtime_error for anything else.
 Wire WireOf(const std::string& encoding);
-// "sensor_msgs/Image" and "sensor_msgs/msg/Image" -> "sensor_msgs/msg/Image".
-std::string NormalizeType(const std::string& type);
+// NormalizeType (type names) is public: ingest/recording.h.
+using ingest::NormalizeType;
 
 struct ImageMsg {
   int64_t stamp_ns = 0;  // header.stamp (0 when unset)

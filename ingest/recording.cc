@@ -1,4 +1,4 @@
-// ByteSource, the default Summarize, and format detection for recordings.
+// ByteSource, the default Summarize, format detection and type names for recordings.
 #include "ingest/recording.h"
 
 #include <fcntl.h>
@@ -10,7 +10,10 @@
 #include <cstring>
 #include <stdexcept>
 
-namespace d3p::ingest::internal {
+#include "ingest/readers.h"
+
+namespace d3p::ingest {
+namespace internal {
 namespace {
 
 class FileSource : public ByteSource {
@@ -86,12 +89,13 @@ class MemorySource : public ByteSource {
 };
 
 }  // namespace
+}  // namespace internal
 
 std::unique_ptr<ByteSource> ByteSource::OpenFile(const std::string& path) {
-  return std::make_unique<FileSource>(path);
+  return std::make_unique<internal::FileSource>(path);
 }
 std::unique_ptr<ByteSource> ByteSource::FromMemory(const uint8_t* data, size_t size) {
-  return std::make_unique<MemorySource>(data, size);
+  return std::make_unique<internal::MemorySource>(data, size);
 }
 
 std::vector<TopicSummary> Recording::Summarize() {
@@ -109,9 +113,9 @@ std::vector<TopicSummary> Recording::Summarize() {
 }
 
 std::string DetectRecordingFormat(const std::string& path) {
-  if (LooksLikeMcap(path)) return "mcap";
-  if (LooksLikeRosbag1(path)) return "rosbag1";
-  if (LooksLikeRosbag2(path)) return "rosbag2";
+  if (internal::LooksLikeMcap(path)) return "mcap";
+  if (internal::LooksLikeRosbag1(path)) return "rosbag1";
+  if (internal::LooksLikeRosbag2(path)) return "rosbag2";
   return "";
 }
 
@@ -127,4 +131,10 @@ std::unique_ptr<Recording> OpenRecording(const std::string& path, const std::str
   throw std::invalid_argument(path + ": '" + f + "' is not a recording format");
 }
 
-}  // namespace d3p::ingest::internal
+std::string NormalizeType(const std::string& type) {
+  size_t slash = type.find('/');
+  if (slash == std::string::npos || type.find('/', slash + 1) != std::string::npos) return type;
+  return type.substr(0, slash) + "/msg/" + type.substr(slash + 1);
+}
+
+}  // namespace d3p::ingest

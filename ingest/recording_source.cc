@@ -4,6 +4,7 @@
 // messages are only checked, not decoded); the synchronizer picks, per tick, the camera frame
 // and interpolated joint values; pass 2 decodes just the camera messages some tick uses.
 // Memory is one container chunk plus the output episode, whatever the recording's size.
+// ConvertRecording runs the same Source on one file for callers outside the driver (d3p record).
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -12,12 +13,13 @@
 
 #include "ingest/image.h"
 #include "ingest/messages.h"
+#include "ingest/readers.h"
 #include "ingest/recording.h"
-#include "ingest/recording_episode.h"
 #include "ingest/source.h"
 #include "ingest/sync.h"
 
-namespace d3p::ingest::internal {
+namespace d3p::ingest {
+namespace internal {
 namespace {
 
 constexpr int kNone = -1, kJoints = 1000, kGripper = 1001, kAction = 1002;
@@ -34,29 +36,35 @@ struct StopScan {};
 
 std::string Stamp(int64_t ns) { return std::to_string(ns) + " ns"; }
 
+// The mapping rules for recordings; `where` (a path, or "") prefixes the first two messages.
+void CheckMapping(const std::string& where, const Mapping& m) {
+  const std::string at = where.empty() ? "" : where + ": ";
+  if (m.joints.empty())
+    throw std::invalid_argument(at + "recordings need --joints TOPIC (a JointState topic)");
+  if (!m.episode_topic.empty())
+    throw std::invalid_argument(at + "--episode-topic is not supported for recordings; "
+                                "one recording is one episode (split the bag first)");
+  if (!m.gripper.empty() && !m.gripper_joints.empty())
+    throw std::invalid_argument("give --gripper TOPIC or --gripper-joints, not both");
+  if (m.action == ActionSource::kCommandTopic && m.action_topic.empty())
+    throw std::invalid_argument("--action command needs --action-topic TOPIC for recordings");
+  std::set<std::string> seen;
+  auto once = [&](const std::string& topic, const std::string& what) {
+    if (!seen.insert(topic).second)
+      throw std::invalid_argument("topic " + topic + " is mapped twice (" + what + ")");
+  };
+  for (const auto& [name, topic] : m.cameras) once(topic, "camera " + name);
+  once(m.joints, "joints");
+  if (!m.gripper.empty()) once(m.gripper, "gripper");
+  if (m.action == ActionSource::kCommandTopic) once(m.action_topic, "action");
+}
+
 class RecordingSource : public Source {
  public:
   RecordingSource(std::string path, std::function<std::unique_ptr<Recording>()> open,
                   const IngestOptions& o)
       : path_(std::move(path)), open_(std::move(open)), o_(o), m_(o.mapping) {
-    if (m_.joints.empty())
-      throw std::invalid_argument(path_ + ": recordings need --joints TOPIC (a JointState topic)");
-    if (!m_.episode_topic.empty())
-      throw std::invalid_argument(path_ + ": --episode-topic is not supported for recordings; "
-                                  "one recording is one episode (split the bag first)");
-    if (!m_.gripper.empty() && !m_.gripper_joints.empty())
-      throw std::invalid_argument("give --gripper TOPIC or --gripper-joints, not both");
-    if (m_.action == ActionSource::kCommandTopic && m_.action_topic.empty())
-      throw std::invalid_argument("--action command needs --action-topic TOPIC for recordings");
-    std::set<std::string> seen;
-    auto once = [&](const std::string& topic, const std::string& what) {
-      if (!seen.insert(topic).second)
-        throw std::invalid_argument("topic " + topic + " is mapped twice (" + what + ")");
-    };
-    for (const auto& [name, topic] : m_.cameras) once(topic, "camera " + name);
-    once(m_.joints, "joints");
-    if (!m_.gripper.empty()) once(m_.gripper, "gripper");
-    if (m_.action == ActionSource::kCommandTopic) once(m_.action_topic, "action");
+    CheckMapping(path_, m_);
     open_();  // fails early for an unreadable file
   }
 
@@ -441,14 +449,31 @@ Format RecordingFormat(const std::string& name, bool (*detect)(const std::string
 
 }  // namespace
 
-std::unique_ptr<Source> OpenRecordingSource(const std::string& path,
-                                            std::function<std::unique_ptr<Recording>()> open,
-                                            const IngestOptions& options) {
-  return std::unique_ptr<Source>(new RecordingSource(path, std::move(open), options));
-}
-
 Format McapFormat() { return RecordingFormat("mcap", LooksLikeMcap); }
 Format Rosbag2Format() { return RecordingFormat("rosbag2", LooksLikeRosbag2); }
 Format Rosbag1Format() { return RecordingFormat("rosbag1", LooksLikeRosbag1); }
 
-}  // namespace d3p::ingest::internal
+}  // namespace internal
+
+void CheckRecordingMapping(const Mapping& mapping) { internal::CheckMapping("", mapping); }
+
+RecordingEpisode ConvertRecording(const std::string& path, const IngestOptions& options,
+                                  std::vector<Issue>* issues) {
+  const std::string format = options.format;
+  internal::RecordingSource source(path, [path, format] { return OpenRecording(path, format); },
+                                   options);
+  // What the driver (ingest.cc) does with each episode of a recording input.
+  const internal::EpisodeRef ref = source.List().front();
+  RecordingEpisode out;
+  out.report.input = ref.input;
+  out.report.source = ref.label;
+  std::vector<Issue> discarded;
+  out.episode = source.Read(ref, &out.report, issues ? issues : &discarded);
+  if (out.episode.source.empty()) out.episode.source = ref.label;
+  out.report.frames = out.episode.num_frames;
+  out.joint_names =
+      options.mapping.joint_names.empty() ? source.joint_names() : options.mapping.joint_names;
+  return out;
+}
+
+}  // namespace d3p::ingest

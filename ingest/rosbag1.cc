@@ -10,9 +10,10 @@
 
 #include "ingest/bytes.h"
 #include "ingest/codec.h"
-#include "ingest/recording.h"
+#include "ingest/readers.h"
 
-namespace d3p::ingest::internal {
+namespace d3p::ingest {
+namespace internal {
 namespace {
 
 constexpr char kMagic[] = "#ROSBAG V2.0\n";
@@ -219,10 +220,6 @@ class Rosbag1Recording : public Recording {
 
 }  // namespace
 
-std::unique_ptr<Recording> OpenRosbag1(std::unique_ptr<ByteSource> bytes) {
-  return std::make_unique<Rosbag1Recording>(std::move(bytes));
-}
-
 bool LooksLikeRosbag1(const std::string& path) {
   try {
     auto b = ByteSource::OpenFile(path);
@@ -235,4 +232,10 @@ bool LooksLikeRosbag1(const std::string& path) {
   }
 }
 
-}  // namespace d3p::ingest::internal
+}  // namespace internal
+
+std::unique_ptr<Recording> OpenRosbag1(std::unique_ptr<ByteSource> bytes) {
+  return std::make_unique<internal::Rosbag1Recording>(std::move(bytes));
+}
+
+}  // namespace d3p::ingest

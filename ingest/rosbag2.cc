@@ -21,9 +21,10 @@
 #include <unistd.h>
 
 #include "ingest/codec.h"
-#include "ingest/recording.h"
+#include "ingest/readers.h"
 
-namespace d3p::ingest::internal {
+namespace d3p::ingest {
+namespace internal {
 namespace {
 
 namespace fs = std::filesystem;
@@ -440,12 +441,6 @@ std::unique_ptr<Recording> OpenFolder(const std::string& dir) {
 
 }  // namespace
 
-std::unique_ptr<Recording> OpenRosbag2(const std::string& path) {
-  if (fs::is_directory(path)) return OpenFolder(path);
-  if (!IsSqlite(path)) throw std::runtime_error(path + ": not a rosbag2 folder or .db3 file");
-  return std::make_unique<Db3>(path, false);
-}
-
 std::unique_ptr<Recording> OpenDb3Memory(const uint8_t* data, size_t size) {
   return std::make_unique<Db3>("<memory>", false, data, size);
 }
@@ -468,4 +463,14 @@ bool LooksLikeRosbag2(const std::string& path) {
   return IsSqlite(path);
 }
 
-}  // namespace d3p::ingest::internal
+}  // namespace internal
+
+std::unique_ptr<Recording> OpenRosbag2(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (fs::is_directory(path)) return internal::OpenFolder(path);
+  if (!internal::IsSqlite(path))
+    throw std::runtime_error(path + ": not a rosbag2 folder or .db3 file");
+  return std::make_unique<internal::Db3>(path, false);
+}
+
+}  // namespace d3p::ingest

@@ -10,12 +10,12 @@ namespace d3p::ingest {
 RecordingInfo ListTopics(const std::string& path, const std::string& format) {
   RecordingInfo info;
   info.path = path;
-  info.format = format == "auto" ? internal::DetectRecordingFormat(path) : format;
-  std::unique_ptr<internal::Recording> rec = internal::OpenRecording(path, info.format);
-  std::vector<internal::TopicSummary> s = rec->Summarize();
+  info.format = format == "auto" ? DetectRecordingFormat(path) : format;
+  std::unique_ptr<Recording> rec = OpenRecording(path, info.format);
+  std::vector<TopicSummary> s = rec->Summarize();
   bool any = false;
   for (size_t i = 0; i < rec->topics().size(); ++i) {
-    const internal::TopicMeta& t = rec->topics()[i];
+    const TopicMeta& t = rec->topics()[i];
     TopicInfo ti;
     ti.name = t.name;
     ti.type = t.type;

@@ -132,4 +132,40 @@ struct SyntheticReport {
 // Throws std::runtime_error for DDS errors.
 SyntheticReport PublishSynthetic(const SyntheticOptions& options);
 
+// `d3p bench record`, the load test of the recorder: a child process (fork) runs Record on
+// loopback DDS into a fresh dataset while this process runs PublishSynthetic(`synthetic`); then
+// the published and recorded sample counts are compared per topic. The recorder maps the
+// synthetic topics (cameras cam0.. at 10 Hz, 128 px), starts once every topic has a publisher
+// (synthetic.wait_s) and records for synthetic.seconds + 4 s.
+struct BenchOptions {
+  SyntheticOptions synthetic;  // the stream (its log: the publisher's lines); its domain_id is
+                               // the recorder's too
+  std::string rcvbuf = "4MiB"; // Cyclone SocketReceiveBufferSize min of both sides, used when
+                               // CYCLONEDDS_URI is unset (then set, for this process)
+  std::string work;            // folder for the dataset and the recorder's report; "" = a fresh
+                               // /tmp/d3p-bench-record-XXXXXX
+  bool keep = false;           // keep `work` (else it is removed, a given folder included)
+  std::function<void(const std::string&)> record_log;  // the recorder's status lines (called
+                                                       // in the child process)
+};
+struct BenchTopic {
+  std::string topic;
+  int64_t published = 0, recorded = 0;
+  int64_t dropped = 0;           // published - recorded
+  int64_t dds_sample_lost = 0;   // the recorder's DDS SAMPLE_LOST count
+};
+struct BenchResult {
+  std::string cyclonedds_uri;    // the configuration both processes ran with
+  double publish_seconds = 0;    // wall time of the publishing
+  int64_t late_publications = 0;
+  std::vector<BenchTopic> topics;  // in the publisher's topic order
+  int64_t published = 0, recorded = 0, dropped = 0;  // all topics
+  double image_mb_per_s = 0;     // raw rgb8 image bytes published per second, 1e6 B
+  int64_t dataset_frames = 0;    // frames the recorder wrote
+  double spool_convert_seconds = 0;  // its episode conversion + append, all episodes
+};
+// Throws std::runtime_error when the work folder cannot be made, fork fails, the publisher
+// fails (the recorder is stopped) or the recorder fails (with its error message).
+BenchResult Bench(const BenchOptions& options);
+
 }  // namespace d3p::record

@@ -26,8 +26,7 @@
 #include <thread>
 
 #include "dataset/dataset.h"
-#include "ingest/recording_episode.h"
-#include "record/mcap_writer.h"
+#include "ingest/recording.h"
 #include "record/record.h"
 #include "record/types.h"
 
@@ -35,10 +34,9 @@ namespace d3p::record {
 namespace {
 
 namespace fs = std::filesystem;
-namespace ii = ingest::internal;
+using ingest::McapWriter;
 using internal::Entity;
 using internal::FindDdsType;
-using internal::McapWriter;
 using internal::RosType;
 using nlohmann::json;
 
@@ -122,24 +120,15 @@ std::string DecodeString(const std::vector<uint8_t>& b) {
   return std::string(reinterpret_cast<const char*>(b.data() + 8), n - 1);
 }
 
+// The options of the provenance: d3p ingest's (ingest::OptionsJson) with the record-only keys
+// (episode_topic is the control topic here) and center_crop, which ingest's do not hold.
 json OptionsJson(const RecordOptions& o) {
-  const ingest::IngestOptions& in = o.ingest;
-  json cams = json::array();
-  for (const auto& [name, src] : in.mapping.cameras) cams.push_back({{"name", name}, {"topic", src}});
-  return {{"cameras", cams},
-          {"joints", in.mapping.joints},
-          {"joint_names", in.mapping.joint_names},
-          {"gripper_joints", in.mapping.gripper_joints},
-          {"gripper", in.mapping.gripper},
-          {"action_topic", in.mapping.action_topic},
-          {"rate_hz", in.rate_hz},
-          {"tolerance_s", in.tolerance_s},
-          {"use_header_stamps", in.use_header_stamps},
-          {"image_size", in.image_size},
-          {"center_crop", in.center_crop},
-          {"episode_topic", o.episode_topic},
-          {"duration_s", o.duration_s},
-          {"domain_id", internal::DomainId(o.domain_id)}};
+  json j = json::parse(ingest::OptionsJson(o.ingest));
+  j["center_crop"] = o.ingest.center_crop;
+  j["episode_topic"] = o.episode_topic;
+  j["duration_s"] = o.duration_s;
+  j["domain_id"] = internal::DomainId(o.domain_id);
+  return j;
 }
 
 struct Job {
@@ -220,29 +209,22 @@ class Converter {
     const std::string& path = o_.ingest.output;
     try {
       ingest::IngestOptions io = o_.ingest;
+      io.format = "mcap";
       io.mapping.episode_topic.clear();
-      io.inputs = {job.spool};
-      io.progress = nullptr;
-      std::string spool = job.spool;
-      std::unique_ptr<ii::Source> src = ii::OpenRecordingSource(
-          spool, [spool] { return ii::OpenMcap(ii::ByteSource::OpenFile(spool)); }, io);
-      std::vector<ii::EpisodeRef> refs = src->List();
-      out->report.input = spool;
-      out->report.source = refs.front().label;
-      dataset::Episode episode = src->Read(refs.front(), &out->report, issues);
-      out->frames = episode.num_frames;
-      out->report.frames = episode.num_frames;
+      const std::string& spool = job.spool;
+      ingest::RecordingEpisode converted = ingest::ConvertRecording(spool, io, issues);
+      out->report = std::move(converted.report);
+      out->frames = converted.episode.num_frames;
 
-      json entry = {{"episode", job.index},        {"started_utc", UtcStamp(job.start_ns)},
-                    {"messages", job.messages},     {"seconds", job.seconds},
-                    {"frames", episode.num_frames}, {"spool", fs::path(spool).filename().string()}};
+      json entry = {{"episode", job.index},    {"started_utc", UtcStamp(job.start_ns)},
+                    {"messages", job.messages}, {"seconds", job.seconds},
+                    {"frames", out->frames},    {"spool", fs::path(spool).filename().string()}};
       bool exists = fs::exists(path);
       dataset::Writer writer = [&] {
         if (exists) return dataset::Writer::Append(path);
         dataset::WriterOptions wo = io.writer;
         wo.fps = io.rate_hz;
-        wo.joint_names = io.mapping.joint_names;
-        if (wo.joint_names.empty()) wo.joint_names = src->joint_names();
+        wo.joint_names = converted.joint_names;
         return dataset::Writer::Create(path, wo);
       }();
       json prov;
@@ -261,12 +243,12 @@ class Converter {
       if (!prov.contains("episodes")) prov["episodes"] = json::array();
       entry["dataset_episode"] = writer.num_episodes();
       prov["episodes"].push_back(entry);
-      writer.Add(episode);
+      writer.Add(std::move(converted.episode));
       writer.set_provenance_json(prov.dump());
       out->dataset_episode = writer.num_episodes() - 1;
       writer.Finish();
       fs::remove(spool);
-      log_("episode " + std::to_string(job.index) + ": " + std::to_string(episode.num_frames) +
+      log_("episode " + std::to_string(job.index) + ": " + std::to_string(out->frames) +
            " frames appended to " + path + " as episode " + std::to_string(out->dataset_episode));
     } catch (const std::exception& e) {
       out->dataset_episode = -1;
@@ -340,7 +322,9 @@ class Session {
                                       : o_.spool_dir;
     if (!fs::is_directory(spool_dir_))
       throw std::invalid_argument("record: spool folder " + spool_dir_ + " does not exist");
-    CheckMapping();
+    if (access(spool_dir_.c_str(), W_OK | X_OK) != 0)
+      throw std::invalid_argument("record: spool folder " + spool_dir_ + " is not writable");
+    ingest::CheckRecordingMapping(m);  // a bad mapping fails before DDS starts
     if (fs::exists(o_.ingest.output)) dataset::ReadInfo(o_.ingest.output);  // appendable?
 
     const int domain = internal::DomainId(o_.domain_id);
@@ -435,26 +419,6 @@ class Session {
   void Issue(const std::string& where, const std::string& what) {
     issues_.push_back({"", where, what});
     log_("warning: " + where + ": " + what);
-  }
-
-  // A bad mapping fails before DDS starts: the conversion is built once on an empty spool.
-  void CheckMapping() {
-    std::string probe = (fs::path(spool_dir_) / (".d3p-record-probe-" + std::to_string(getpid()) +
-                                                 ".mcap")).string();
-    {
-      McapWriter w(probe, false, "d3p record");
-      w.Close();
-    }
-    try {
-      ingest::IngestOptions io = o_.ingest;
-      io.inputs = {probe};
-      ii::OpenRecordingSource(probe, [probe] { return ii::OpenMcap(ii::ByteSource::OpenFile(probe)); },
-                              io);
-    } catch (...) {
-      fs::remove(probe);
-      throw;
-    }
-    fs::remove(probe);
   }
 
   void TakePublications(dds_entity_t pubs) {

@@ -15,7 +15,6 @@
 #include <stdexcept>
 #include <thread>
 
-#include "ingest/messages.h"
 #include "ingest/recording.h"
 #include "record/record.h"
 #include "record/types.h"
@@ -23,7 +22,6 @@
 namespace d3p::record {
 namespace {
 
-namespace ii = ingest::internal;
 using internal::Entity;
 using internal::RosType;
 
@@ -71,7 +69,7 @@ ReplayReport Replay(const ReplayOptions& o) {
   auto log = [&](const std::string& s) {
     if (o.log) o.log(s);
   };
-  std::unique_ptr<ii::Recording> rec = ii::OpenRecording(o.input, o.format);
+  std::unique_ptr<ingest::Recording> rec = ingest::OpenRecording(o.input, o.format);
   ReplayReport report;
 
   const int domain = internal::DomainId(o.domain_id);
@@ -81,12 +79,12 @@ ReplayReport Replay(const ReplayOptions& o) {
   auto resolve = [&](int t) {
     auto it = writer_of.find(t);
     if (it != writer_of.end()) return it->second;
-    const ii::TopicMeta& tm = rec->topics()[t];
+    const ingest::TopicMeta& tm = rec->topics()[t];
     int w = -1;
     std::string why;
-    const RosType* type = ii::NormalizeType(tm.type).empty()
+    const RosType* type = ingest::NormalizeType(tm.type).empty()
                               ? nullptr
-                              : internal::FindRosType(ii::NormalizeType(tm.type));
+                              : internal::FindRosType(ingest::NormalizeType(tm.type));
     bool selected = o.topics.empty() ||
                     std::find(o.topics.begin(), o.topics.end(), tm.name) != o.topics.end();
     if (!selected) {
@@ -138,7 +136,7 @@ ReplayReport Replay(const ReplayOptions& o) {
   std::vector<Msg> msgs;
   size_t order = 0;
   rec->Read([&](int t) { return resolve(t) >= 0; },
-            [&](const ii::MessageView& m) {
+            [&](const ingest::MessageView& m) {
               msgs.push_back({m.log_time_ns, order++, writer_of[m.topic],
                               std::vector<uint8_t>(m.data, m.data + m.size)});
             });

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ingest/messages.h"
-#include "ingest/recording.h"
+#include "ingest/readers.h"
 #include "ingest/source.h"
 
 using namespace d3p::ingest::internal;

@@ -1,7 +1,8 @@
-# d3p record / replay-dds: unit tests (MCAP writer vs the ingest reader, type table vs idlc's
-# descriptors) and the loopback judge (two processes over DDS; h5py and @mcap/core judge).
+# d3p record / replay-dds: unit tests (type table vs idlc's descriptors, the load benchmark on a
+# small loopback stream; the MCAP writer is ingest's, tested there) and the loopback judge (two
+# processes over DDS; h5py and @mcap/core judge).
 d3p_test(record
-  SOURCES mcap_writer_test.cc
+  SOURCES types_test.cc bench_test.cc
   DEPS d3p::record d3p::ingest CycloneDDS::ddsc)
 add_test(NAME record_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loopback.sh $<TARGET_FILE:d3p>

@@ -1,7 +1,5 @@
-// The MCAP writer of d3p record, read back by ingest's MCAP reader (which checks the data and
-// summary CRCs), and the ROS 2 type table against the descriptors idlc generated.
-#include "record/mcap_writer.h"
-
+// The MCAP writer (d3p record's spools and raw files, the bench recording), read back by the MCAP
+// reader (which checks the data and summary CRCs).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,16 +9,15 @@
 #include <vector>
 
 #include "ingest/recording.h"
-#include "record/types.h"
 
-namespace d3p::record::internal {
+namespace d3p::ingest {
 namespace {
 
 namespace fs = std::filesystem;
-namespace ii = ingest::internal;
 
 std::string TempPath(const std::string& name) {
-  return (fs::temp_directory_path() / ("d3p_record_test_" + std::to_string(getpid()) + "_" + name))
+  return (fs::temp_directory_path() /
+          ("d3p_mcap_writer_test_" + std::to_string(getpid()) + "_" + name))
       .string();
 }
 
@@ -31,13 +28,14 @@ struct Got {
 };
 
 std::vector<Got> ReadAll(const std::string& path, std::vector<std::string>* warnings = nullptr) {
-  std::unique_ptr<ii::Recording> rec = ii::OpenMcap(ii::ByteSource::OpenFile(path));
+  std::unique_ptr<Recording> rec = OpenMcap(ByteSource::OpenFile(path));
   std::vector<Got> out;
-  rec->Read([](int) { return true; }, [&](const ii::MessageView& m) {
-    const ii::TopicMeta& t = rec->topics()[m.topic];
-    out.push_back({t.name, t.type, t.encoding, m.log_time_ns,
-                   std::vector<uint8_t>(m.data, m.data + m.size)});
-  });
+  rec->Read([](int) { return true; },
+            [&](const MessageView& m) {
+              const TopicMeta& t = rec->topics()[m.topic];
+              out.push_back({t.name, t.type, t.encoding, m.log_time_ns,
+                             std::vector<uint8_t>(m.data, m.data + m.size)});
+            });
   if (warnings) *warnings = rec->warnings();
   return out;
 }
@@ -69,7 +67,7 @@ TEST(McapWriter, IngestReadsBackEveryMessageInOrder) {
     EXPECT_EQ(got[i].bytes, (std::vector<uint8_t>{0, 1, 0, 0, static_cast<uint8_t>(i), 7, 7}));
   }
   // The summary lists both channels (d3p topics' counts come from it).
-  std::vector<ii::TopicSummary> sum = ii::OpenMcap(ii::ByteSource::OpenFile(path))->Summarize();
+  std::vector<TopicSummary> sum = OpenMcap(ByteSource::OpenFile(path))->Summarize();
   ASSERT_EQ(sum.size(), 2u);
   EXPECT_EQ(sum[0].count + sum[1].count, 50);
   fs::remove(path);
@@ -117,6 +115,21 @@ TEST(McapWriter, UnclosedFileStaysReadableAsPartial) {
   fs::remove(path + ".partial");
 }
 
+TEST(McapWriter, CloseTwiceIsHarmlessAndWritingAfterCloseThrows) {
+  std::string path = TempPath("d.mcap");
+  McapWriter w(path, true, "test");
+  uint16_t c = w.Channel("/x", "std_msgs/msg/String", "string data");
+  std::vector<uint8_t> b = {0, 1, 0, 0, 2, 0, 0, 0, 'a', 0};
+  w.Write(c, 5, 5, b.data(), b.size());
+  w.Close();
+  const uintmax_t size = fs::file_size(path);
+  w.Close();
+  EXPECT_EQ(fs::file_size(path), size);
+  EXPECT_THROW(w.Write(c, 6, 6, b.data(), b.size()), std::runtime_error);
+  EXPECT_EQ(ReadAll(path).size(), 1u);
+  fs::remove(path);
+}
+
 TEST(McapWriter, UncreatablePathNamesIt) {
   try {
     McapWriter w("/nonexistent-dir/x.mcap", false, "test");
@@ -126,36 +139,5 @@ TEST(McapWriter, UncreatablePathNamesIt) {
   }
 }
 
-TEST(RosTypes, NamesMatchTheIdlcDescriptorsAndRos2Mangling) {
-  ASSERT_GE(RosTypes().size(), 9u);
-  for (const RosType& t : RosTypes()) {
-    EXPECT_STREQ(t.desc->m_typename, t.dds_name);
-    // pkg/msg/Name <-> pkg::msg::dds_::Name_
-    std::string ros = t.ros_name;
-    size_t a = ros.find('/'), b = ros.rfind('/');
-    EXPECT_EQ(std::string(t.dds_name),
-              ros.substr(0, a) + "::msg::dds_::" + ros.substr(b + 1) + "_");
-    EXPECT_EQ(FindRosType(t.ros_name), &t);
-    EXPECT_EQ(FindDdsType(t.dds_name), &t);
-  }
-  EXPECT_EQ(FindRosType("sensor_msgs/msg/Imu"), nullptr);
-  EXPECT_EQ(DdsTopicName("/camera/image_raw"), "rt/camera/image_raw");
-  EXPECT_EQ(RosTopicName("rt/camera/image_raw"), "/camera/image_raw");
-  EXPECT_EQ(RosTopicName("DCPSPublication"), "");
-  EXPECT_THROW(DdsTopicName("camera"), std::invalid_argument);
-}
-
-TEST(RosTypes, DomainFollowsRosDomainId) {
-  unsetenv("ROS_DOMAIN_ID");
-  EXPECT_EQ(DomainId(-1), 0);
-  EXPECT_EQ(DomainId(7), 7);
-  setenv("ROS_DOMAIN_ID", "42", 1);
-  EXPECT_EQ(DomainId(-1), 42);
-  setenv("ROS_DOMAIN_ID", "x", 1);
-  EXPECT_THROW(DomainId(-1), std::invalid_argument);
-  unsetenv("ROS_DOMAIN_ID");
-  EXPECT_THROW(DomainId(300), std::invalid_argument);
-}
-
 }  // namespace
-}  // namespace d3p::record::internal
+}  // namespace d3p::ingest

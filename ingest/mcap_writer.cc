@@ -1,15 +1,16 @@
-#include "record/mcap_writer.h"
-
-#include <fcntl.h>
+// McapWriter (ingest/recording.h): the writing side of recordings, for d3p record's spools and
+// raw files and the recording of `d3p bench ingest`.
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "ingest/codec.h"
+#include "ingest/recording.h"
 
-namespace d3p::record::internal {
+namespace d3p::ingest {
 namespace {
 
 constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
@@ -51,10 +52,10 @@ McapWriter::~McapWriter() {
 }
 
 void McapWriter::Put(const void* data, size_t size, bool data_section) {
+  if (!f_) throw std::runtime_error(path_ + ": written after Close()");
   if (std::fwrite(data, 1, size, f_) != size)
     throw std::runtime_error(path_ + ".partial: write failed (" + Errno() + ")");
-  if (data_section)
-    data_crc_ = ingest::internal::Crc32(static_cast<const uint8_t*>(data), size, data_crc_);
+  if (data_section) data_crc_ = internal::Crc32(static_cast<const uint8_t*>(data), size, data_crc_);
   offset_ += size;
 }
 
@@ -130,7 +131,7 @@ void McapWriter::Flush() {
 }
 
 void McapWriter::Close() {
-  if (closed_) return;
+  if (closed_ || !f_) return;
   std::string data_end;
   U32(&data_end, data_crc_);
   Record(0x0F, data_end, false);
@@ -166,21 +167,23 @@ void McapWriter::Close() {
   U64(&footer, summary_start);
   U64(&footer, 0);  // no summary offset section
   summary += footer;
-  uint32_t crc = ingest::internal::Crc32(reinterpret_cast<const uint8_t*>(summary.data()),
-                                         summary.size());
+  uint32_t crc = internal::Crc32(reinterpret_cast<const uint8_t*>(summary.data()), summary.size());
   U32(&summary, crc);
   summary.append(reinterpret_cast<const char*>(kMagic), sizeof(kMagic));
   Put(summary.data(), summary.size(), false);
 
-  std::string partial = path_ + ".partial";
-  if (std::fflush(f_) != 0) throw std::runtime_error(partial + ": write failed (" + Errno() + ")");
-  if (durable_ && fsync(fileno(f_)) != 0)
-    throw std::runtime_error(partial + ": fsync failed (" + Errno() + ")");
-  std::fclose(f_);
+  const std::string partial = path_ + ".partial";
+  const bool flushed = std::fflush(f_) == 0;
+  const int close_rc = std::fclose(f_);
   f_ = nullptr;
-  if (std::rename(partial.c_str(), path_.c_str()) != 0)
-    throw std::runtime_error(path_ + ": cannot rename " + partial + " (" + Errno() + ")");
   closed_ = true;
+  if (!flushed || close_rc != 0)
+    throw std::runtime_error(partial + ": write failed (" + Errno() + ")");
+  if (durable_) {
+    base::CommitPartial(path_);  // fsync, rename, fsync of the folder
+  } else if (std::rename(partial.c_str(), path_.c_str()) != 0) {
+    throw std::runtime_error(path_ + ": cannot rename " + partial + " (" + Errno() + ")");
+  }
 }
 
-}  // namespace d3p::record::internal
+}  // namespace d3p::ingest
