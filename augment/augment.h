@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include "base/base.h"
+
 namespace d3p::augment {
 
 // What one draw is shared by.
@@ -115,12 +117,8 @@ void AugmentSample(const AugmentOptions& options, int64_t sample_index, int64_t 
 
 // ---- preview ----
 
-// An RGB image, row-major [height, width, 3].
-struct RgbImage {
-  int height = 0;
-  int width = 0;
-  std::vector<uint8_t> pixels;
-};
+// An RGB image, row-major [height, width, 3] (base::RgbImage).
+using base::RgbImage;
 
 // One window for the preview: per view, I_t and I_t+h, each [H, W, 3] of the same size.
 struct PreviewWindow {
@@ -135,8 +133,36 @@ struct PreviewWindow {
 // std::invalid_argument when windows differ in views or sizes, or hold no images.
 RgbImage RenderPreview(const std::vector<PreviewWindow>& windows, int height, int width,
                        const AugmentOptions& options, int gap_px = 2);
-// Writes `image` as PNG to `path` atomically (PATH.partial, fsync, rename). Same pixels, same
-// bytes. Throws std::runtime_error naming the path on an I/O or encode failure.
-void WritePng(const std::string& path, const RgbImage& image);
+// Write it with base::WritePng (atomic; same pixels, same bytes).
+using base::WritePng;
+
+// ---- benchmark (`d3p bench augment`) ----
+
+// T_r samples/s on one core: kBenchViews views x (I_t, I_t+h), float CHW out, over 16 samples
+// cut from frames t, t+4 of the built-in synthetic scene (dataset::MakeSyntheticEpisode), and
+// in the same run the torchvision peer script doing the same ops on the same images.
+inline constexpr int kBenchViews = 2;
+struct BenchOptions {
+  int size = 128;               // square image side, pixels
+  int samples = 2000;           // samples per d3p run
+  int peer_samples = 300;       // samples per peer run
+  int repeats = 3;              // runs of each side; the median is reported
+  uint64_t seed = 0;            // augmentation seed
+  ShareMode share = ShareMode::kPerSample;
+  bool run_peer = true;         // false: the d3p side only
+  std::string peer_script;      // the torchvision peer (bench/peers/torchvision_augment.py)
+  std::string python = "/usr/bin/python3";  // interpreter with torch + torchvision
+};
+struct BenchResult {
+  double samples_per_s = 0;       // d3p, median run; images/s is kBenchViews * 2 times this
+  bool has_peer = false;          // the peer ran
+  double peer_samples_per_s = 0;  // the peer's "samples_per_s"
+  std::string peer_name;          // the peer's "peer" field ("torchvision" when it has none)
+  std::string peer_json;          // the peer's JSON document as it printed it
+};
+// Runs both sides. The peer gets the images through a temporary file (removed again) and
+// prints one JSON document. Throws std::invalid_argument for options out of range and
+// std::runtime_error naming the command when the peer cannot start, fails or prints no JSON.
+BenchResult Bench(const BenchOptions& options);
 
 }  // namespace d3p::augment

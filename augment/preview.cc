@@ -1,17 +1,10 @@
 // The preview grid of T_r (original and augmented I_t, I_t+h of every view) and its PNG file.
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
 #include "augment/augment.h"
+#include "base/base.h"
 
 namespace d3p::augment {
 namespace {
@@ -22,10 +15,6 @@ void CopyTile(const uint8_t* src, int h, int w, RgbImage* dst, int top, int left
   for (int y = 0; y < h; ++y)
     std::memcpy(dst->pixels.data() + (size_t(top + y) * dst->width + left) * 3,
                 src + size_t(y) * w * 3, size_t(w) * 3);
-}
-
-std::runtime_error IoError(const std::string& path, const std::string& what) {
-  return std::runtime_error(path + ": " + what + ": " + std::strerror(errno));
 }
 
 }  // namespace
@@ -75,47 +64,6 @@ RgbImage RenderPreview(const std::vector<PreviewWindow>& windows, int height, in
     }
   }
   return grid;
-}
-
-void WritePng(const std::string& path, const RgbImage& image) {
-  if (image.height < 1 || image.width < 1 ||
-      image.pixels.size() != size_t(image.height) * image.width * 3)
-    throw std::invalid_argument(path + ": image to write is " + std::to_string(image.height) +
-                                "x" + std::to_string(image.width) + " with " +
-                                std::to_string(image.pixels.size()) + " bytes, not HxWx3");
-  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.pixels.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  std::vector<uint8_t> png;
-  if (!cv::imencode(".png", bgr, png))
-    throw std::runtime_error(path + ": OpenCV could not encode the PNG");
-  const std::string partial = path + ".partial";
-  const int fd = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw IoError(partial, "cannot create");
-  size_t done = 0;
-  while (done < png.size()) {
-    const ssize_t n = ::write(fd, png.data() + done, png.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      auto err = IoError(partial, "write failed");
-      ::close(fd);
-      ::unlink(partial.c_str());
-      throw err;
-    }
-    done += size_t(n);
-  }
-  const int synced = ::fsync(fd);
-  const int closed = ::close(fd);
-  if (synced != 0 || closed != 0) {
-    auto err = IoError(partial, "fsync/close failed");
-    ::unlink(partial.c_str());
-    throw err;
-  }
-  if (::rename(partial.c_str(), path.c_str()) != 0) {
-    auto err = IoError(path, "rename from .partial failed");
-    ::unlink(partial.c_str());
-    throw err;
-  }
 }
 
 }  // namespace d3p::augment
