@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "tools/cli.h"
-#include "tools/sim/sim.h"
+#include "sim/sim.h"
 
 namespace d3p::tools {
 

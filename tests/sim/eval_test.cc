@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "tools/sim/sim.h"
+#include "sim/sim.h"
 
 namespace d3p::sim {
 namespace {

@@ -2,7 +2,7 @@
 // slipped grasp, and the recorded streams.
 #include <gtest/gtest.h>
 
-#include "tools/sim/sim.h"
+#include "sim/sim.h"
 
 namespace d3p::sim {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "tools/sim/sim.h"
+#include "sim/sim.h"
 
 namespace d3p::sim {
 namespace {

@@ -5,15 +5,11 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "tools/sim/internal.h"
+#include "base/base.h"
+#include "sim/internal.h"
 
 namespace d3p::sim {
 namespace {
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 // Seconds for `steps` control steps of a slow joint-space sweep, observing after each.
 double TimeSteps(Task& task, int steps, uint64_t seed) {
@@ -49,11 +45,11 @@ BenchResult BenchSim(const BenchOptions& o) {
     t_demo.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     r.demo_episode_steps = static_cast<int>(demo.episode.num_frames);
   }
-  const double full = Median(t_full), phys = Median(t_phys);
+  const double full = base::Median(t_full), phys = base::Median(t_phys);
   r.steps_per_s = o.steps / full;
   r.physics_steps_per_s = o.steps / phys;
   r.render_ms = std::max(0.0, (full - phys) / o.steps / 2 * 1e3);
-  r.demo_episode_s = Median(t_demo);
+  r.demo_episode_s = base::Median(t_demo);
   return r;
 }
 

@@ -5,7 +5,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "tools/sim/internal.h"
+#include "sim/internal.h"
 
 namespace d3p::sim {
 namespace {

@@ -1,7 +1,7 @@
 // d3p::sim: built-in MuJoCo tasks, scripted experts and offscreen cameras.
 //
 // A Panda-like arm (7 revolute joints + a parallel gripper, position servos, MJCF written for
-// d3p under tools/sim/models/, compiled into the library) on a table, with tasks from the D3P
+// d3p under sim/models/, compiled into the library) on a table, with tasks from the D3P
 // paper: open_drawer and push_button. A Task is reset from a seed (object placement, and with
 // InitMode::kRandom every arm joint perturbed by up to +-10 degrees), stepped with absolute
 // joint targets + a gripper command (the paper's action space), observed as two 128x128 RGB

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "tools/sim/internal.h"
+#include "sim/internal.h"
 
 namespace d3p::sim::internal {
 

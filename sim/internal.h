@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "tools/sim/sim.h"
+#include "sim/sim.h"
 
 namespace d3p::sim::internal {
 
-// ---- models (models.cc, generated from tools/sim/models/*.xml at build time) ----
+// ---- models (models.cc, generated from sim/models/*.xml at build time) ----
 struct ModelFile {
   const char* name;  // e.g. "arm.xml"
   const char* text;  // the MJCF source
@@ -96,11 +96,7 @@ struct TaskAccess {
 // The tool point's pose for arm joints q [7] (the task's scratch data is used, not the state).
 Pose ToolPose(const Task::Impl& task, mjData* scratch, const double* q);
 
-// ---- file writers ----
-// Encodes rgb [h, w, 3] as a PNG (8-bit RGB, zlib). Throws std::runtime_error on failure.
-std::vector<uint8_t> EncodePng(const uint8_t* rgb, int width, int height);
-// Writes `bytes` to path via path.partial + fsync + rename. Throws naming the path.
-void WriteFileAtomic(const std::string& path, const std::vector<uint8_t>& bytes);
+// ---- file writers (PNG and atomic writes: base/base.h) ----
 
 // One RLBench Observation's low-dimensional fields.
 struct LowDimObservation {

@@ -1,10 +1,12 @@
 // Expert demonstrations to disk: a d3p dataset (dataset::Writer) or RLBench-style folders.
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "tools/sim/internal.h"
+#include "base/base.h"
+#include "sim/internal.h"
 
 namespace d3p::sim {
 namespace {
@@ -100,45 +102,52 @@ DemoSummary WriteRlbenchDemos(const std::string& dir, const DemoOptions& options
     }
     ++sum.successes;
     const std::string name = "episode" + std::to_string(sum.episodes);
-    const fs::path partial = episodes / (name + ".partial");
-    fs::remove_all(partial, ec);
     const dataset::Episode& ep = r.episode;
     const int s = options.image_size;
-    for (size_t c = 0; c < ep.cameras.size(); ++c) {
-      const fs::path cam_dir = partial / (ep.cameras[c].name + "_rgb");
-      fs::create_directories(cam_dir, ec);
-      if (ec) throw std::runtime_error(cam_dir.string() + ": cannot create: " + ec.message());
-      for (int64_t t = 0; t < ep.num_frames; ++t)
-        internal::WriteFileAtomic(
-            (cam_dir / (std::to_string(t) + ".png")).string(),
-            internal::EncodePng(ep.cameras[c].pixels.data() + size_t(t) * s * s * 3, s, s));
-    }
-    std::vector<internal::LowDimObservation> low(static_cast<size_t>(ep.num_frames));
-    for (int64_t t = 0; t < ep.num_frames; ++t) {
-      internal::LowDimObservation& o = low[t];
-      o.joint_positions.assign(ep.qpos.begin() + t * kQposDim,
-                               ep.qpos.begin() + t * kQposDim + kNumArmJoints);
-      o.gripper_open = ep.qpos[t * kQposDim + 7];
-      o.joint_velocities.assign(r.joint_velocities.begin() + t * kNumArmJoints,
-                                r.joint_velocities.begin() + (t + 1) * kNumArmJoints);
-      o.gripper_pose.assign(r.tool_pose.begin() + t * 7, r.tool_pose.begin() + (t + 1) * 7);
-      o.gripper_joint_positions.assign(r.finger_positions.begin() + t * 2,
-                                       r.finger_positions.begin() + (t + 1) * 2);
-      // Observation t holds the command applied at t - 1; observation 0 the reset's targets
-      // (its own joint positions, gripper open).
-      if (t == 0) {
-        o.joint_position_action = o.joint_positions;
-        o.joint_position_action.push_back(1.0);
-      } else {
-        o.joint_position_action.assign(r.commanded.begin() + (t - 1) * kActionDim,
-                                       r.commanded.begin() + t * kActionDim);
+    // The episode folder appears whole or not at all: written as NAME.partial, then every file
+    // and folder in it fsynced and the folder renamed (base::ReplaceAtomic).
+    base::ReplaceAtomic((episodes / name).string(), [&](const std::string& partial_path) {
+      const fs::path partial(partial_path);
+      auto write = [](const fs::path& path, const void* data, size_t size) {
+        std::ofstream f(path, std::ios::binary | std::ios::trunc);
+        f.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+        if (!f) throw std::runtime_error(path.string() + ": cannot write");
+      };
+      for (size_t c = 0; c < ep.cameras.size(); ++c) {
+        const fs::path cam_dir = partial / (ep.cameras[c].name + "_rgb");
+        std::error_code cec;
+        fs::create_directories(cam_dir, cec);
+        if (cec) throw std::runtime_error(cam_dir.string() + ": cannot create: " + cec.message());
+        for (int64_t t = 0; t < ep.num_frames; ++t) {
+          const std::vector<uint8_t> png =
+              base::EncodePng(ep.cameras[c].pixels.data() + size_t(t) * s * s * 3, s, s);
+          write(cam_dir / (std::to_string(t) + ".png"), png.data(), png.size());
+        }
       }
-    }
-    internal::WriteFileAtomic((partial / "low_dim_obs.pkl").string(),
-                              internal::PickleRlbenchDemo(low));
-    const fs::path final_dir = episodes / name;
-    fs::rename(partial, final_dir, ec);
-    if (ec) throw std::runtime_error(final_dir.string() + ": rename failed: " + ec.message());
+      std::vector<internal::LowDimObservation> low(static_cast<size_t>(ep.num_frames));
+      for (int64_t t = 0; t < ep.num_frames; ++t) {
+        internal::LowDimObservation& o = low[t];
+        o.joint_positions.assign(ep.qpos.begin() + t * kQposDim,
+                                 ep.qpos.begin() + t * kQposDim + kNumArmJoints);
+        o.gripper_open = ep.qpos[t * kQposDim + 7];
+        o.joint_velocities.assign(r.joint_velocities.begin() + t * kNumArmJoints,
+                                  r.joint_velocities.begin() + (t + 1) * kNumArmJoints);
+        o.gripper_pose.assign(r.tool_pose.begin() + t * 7, r.tool_pose.begin() + (t + 1) * 7);
+        o.gripper_joint_positions.assign(r.finger_positions.begin() + t * 2,
+                                         r.finger_positions.begin() + (t + 1) * 2);
+        // Observation t holds the command applied at t - 1; observation 0 the reset's targets
+        // (its own joint positions, gripper open).
+        if (t == 0) {
+          o.joint_position_action = o.joint_positions;
+          o.joint_position_action.push_back(1.0);
+        } else {
+          o.joint_position_action.assign(r.commanded.begin() + (t - 1) * kActionDim,
+                                         r.commanded.begin() + t * kActionDim);
+        }
+      }
+      const std::vector<uint8_t> pickle = internal::PickleRlbenchDemo(low);
+      write(partial / "low_dim_obs.pkl", pickle.data(), pickle.size());
+    });
     ++sum.episodes;
     sum.frames += ep.num_frames;
     sum.lengths.push_back(static_cast<int>(ep.num_frames));

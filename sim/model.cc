@@ -3,7 +3,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "tools/sim/internal.h"
+#include "sim/internal.h"
 
 namespace d3p::sim::internal {
 

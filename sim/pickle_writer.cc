@@ -5,7 +5,7 @@
 #include <cstring>
 #include <string>
 
-#include "tools/sim/internal.h"
+#include "sim/internal.h"
 
 namespace d3p::sim::internal {
 namespace {

@@ -5,8 +5,9 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "tools/sim/internal.h"
-#include "tools/sim/sim.h"
+#include "sim/internal.h"
+#include "base/base.h"
+#include "sim/sim.h"
 
 namespace d3p::sim {
 
@@ -35,14 +36,7 @@ void WriteStrip(const std::string& path, const std::vector<std::vector<std::vect
         std::copy(frames[c][r].begin() + size_t(y) * size * 3,
                   frames[c][r].begin() + size_t(y + 1) * size * 3,
                   img.begin() + (size_t(r * size + y) * w + size_t(c) * size) * 3);
-  std::vector<uint8_t> png = internal::EncodePng(img.data(), w, h);
-  const std::string partial = path + ".partial";
-  {
-    std::ofstream f(partial, std::ios::binary | std::ios::trunc);
-    f.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    if (!f) throw std::runtime_error(partial + ": cannot write the PNG strip");
-  }
-  std::filesystem::rename(partial, path);
+  base::WritePng(path, img.data(), w, h);
 }
 
 }  // namespace

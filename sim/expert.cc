@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "tools/sim/internal.h"
+#include "sim/internal.h"
 
 namespace d3p::sim {
 namespace internal {
