@@ -4,27 +4,10 @@
 #include <random>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "export/internal.h"
 
 namespace d3p::export_ {
-namespace {
-
-ActTimings Median(const std::vector<ActTimings>& v) {
-  ActTimings m;
-  auto med = [&](double ActTimings::*f) {
-    std::vector<double> x;
-    for (const auto& t : v) x.push_back(t.*f);
-    std::sort(x.begin(), x.end());
-    return x.size() % 2 ? x[x.size() / 2] : 0.5 * (x[x.size() / 2 - 1] + x[x.size() / 2]);
-  };
-  for (auto f : {&ActTimings::encoder_ms, &ActTimings::dko_ms, &ActTimings::fusion_ms,
-                 &ActTimings::sampling_ms, &ActTimings::test_loss_ms, &ActTimings::aggregation_ms,
-                 &ActTimings::total_ms})
-    m.*f = med(f);
-  return m;
-}
-
-}  // namespace
 
 std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
   if (o.queries < 1) throw std::invalid_argument("bench infer: --queries must be >= 1");
@@ -38,7 +21,7 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
     internal::LoadedBundle lb;
     lb.config = c;
     BundleInfo& b = lb.info;
-    b.system = c.branches;
+    b.system = model::Name(c.branches);
     b.cameras = c.cameras;
     b.image_size = c.image_size;
     b.qpos_dim = dq;
@@ -50,7 +33,7 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
     b.qpos_range.assign(dq, 1.f);
     b.action_center.assign(da, 0.f);
     b.action_range.assign(da, 1.f);
-    lb.model = train::internal::BuildPolicy(c, dq, da, c.seed);
+    lb.model = model::BuildPolicy(c, dq, da, c.seed);
     BenchInferRow row;
     row.preset = name;
     for (const auto& p : lb.model->parameters()) row.parameters += p.numel();
@@ -80,12 +63,28 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
       tb.push_back(batched.Act(obs).timings);
       ts.push_back(sequential.Act(obs).timings);
     }
-    row.batched = Median(tb);
-    row.sequential = Median(ts);
+    row.batched = internal::MedianTimings(tb);
+    row.sequential = internal::MedianTimings(ts);
     row.ratio = row.batched.total_ms / row.sequential.total_ms;
     rows.push_back(row);
   }
   return rows;
 }
 
+namespace internal {
+
+ActTimings MedianTimings(const std::vector<ActTimings>& v) {
+  ActTimings m;
+  if (v.empty()) return m;
+  for (auto f : {&ActTimings::encoder_ms, &ActTimings::dko_ms, &ActTimings::fusion_ms,
+                 &ActTimings::sampling_ms, &ActTimings::test_loss_ms, &ActTimings::aggregation_ms,
+                 &ActTimings::total_ms}) {
+    std::vector<double> x;
+    for (const auto& t : v) x.push_back(t.*f);
+    m.*f = base::Median(std::move(x));
+  }
+  return m;
+}
+
+}  // namespace internal
 }  // namespace d3p::export_

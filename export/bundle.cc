@@ -1,7 +1,4 @@
 // The bundle (schemas/bundle_v1.md): export from a run, bundle.json, loading the weights.
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -13,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "dataset/dataset.h"
 #include "export/internal.h"
 
@@ -25,14 +23,6 @@ namespace {
 constexpr const char* kWeights = "weights.safetensors";
 constexpr const char* kConfig = "config.yaml";
 constexpr const char* kJson = "bundle.json";
-
-void FsyncPath(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) throw std::runtime_error(path + ": cannot open to fsync");
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0 && !directory) throw std::runtime_error(path + ": fsync failed");
-}
 
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
@@ -149,9 +139,9 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
 
 namespace internal {
 
-std::vector<Tensor> ModelTensors(train::internal::Policy& model) {
+std::vector<Tensor> ModelTensors(model::Policy& model) {
   std::vector<Tensor> out;
-  for (const auto& [name, t] : train::internal::NamedTensors(*model)) {
+  for (const auto& [name, t] : model::NamedTensors(*model)) {
     auto f = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
     Tensor x;
     x.name = name;
@@ -170,7 +160,7 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
   const std::string cfg_path = (fs::path(bundle) / kConfig).string();
   train::ApplyYaml(lb.info.config_yaml, cfg_path, &lb.config);
   if (lb.config.cameras != lb.info.cameras || lb.config.image_size != lb.info.image_size ||
-      lb.config.diffusion_steps != lb.info.diffusion_steps || lb.config.branches != lb.info.system)
+      lb.config.diffusion_steps != lb.info.diffusion_steps || model::Name(lb.config.branches) != lb.info.system)
     throw std::runtime_error(cfg_path + ": cameras, image_size, diffusion_steps or branches "
                              "disagree with bundle.json");
   const std::string wpath = (fs::path(bundle) / kWeights).string();
@@ -181,11 +171,11 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
                              "', expected 'd3p-bundle-weights'");
   std::map<std::string, const Tensor*> by_name;
   for (const Tensor& t : file) by_name[t.name] = &t;
-  lb.model = train::internal::BuildPolicy(lb.config, lb.info.qpos_dim, lb.info.action_dim,
+  lb.model = model::BuildPolicy(lb.config, lb.info.qpos_dim, lb.info.action_dim,
                                           lb.config.seed);
   torch::NoGradGuard ng;
   size_t used = 0;
-  for (auto& [name, t] : train::internal::NamedTensors(*lb.model)) {
+  for (auto& [name, t] : model::NamedTensors(*lb.model)) {
     auto it = by_name.find(name);
     if (it == by_name.end())
       throw std::runtime_error(wpath + ": tensor '" + name + "' that the config's model needs "
@@ -202,7 +192,7 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
   }
   if (used != file.size()) {
     std::set<std::string> names;
-    for (auto& [name, t] : train::internal::NamedTensors(*lb.model)) names.insert(name);
+    for (auto& [name, t] : model::NamedTensors(*lb.model)) names.insert(name);
     for (const Tensor& t : file)
       if (!names.count(t.name))
         throw std::runtime_error(wpath + ": tensor '" + t.name + "' is not part of the config's "
@@ -213,12 +203,27 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
   return lb;
 }
 
+LoadedRun LoadRun(const std::string& path, torch::Device device) {
+  const std::string file = fs::is_directory(path) ? path + "/checkpoint.pt" : path;
+  LoadedRun run;
+  run.state = model::ReadCheckpointState(file);
+  train::ApplyYaml(run.state.config_yaml, file + " (config)", &run.config);
+  run.ema = model::BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim,
+                               run.config.seed);
+  model::Policy m = model::BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, 0);
+  m->to(device);
+  run.ema->to(device);
+  model::LoadCheckpoint(file, m, run.ema, nullptr);
+  run.ema->eval();
+  return run;
+}
+
 }  // namespace internal
 
 namespace {
 
 // h and fps from the dataset the run was trained on (when it is there and is the same data).
-void DatasetFacts(const ExportOptions& o, const train::internal::LoadedRun& run,
+void DatasetFacts(const ExportOptions& o, const internal::LoadedRun& run,
                   BundleInfo* b, std::string* source) {
   std::string path = o.dataset.empty() ? run.config.data : o.dataset;
   const bool explicit_data = !o.dataset.empty();
@@ -228,15 +233,13 @@ void DatasetFacts(const ExportOptions& o, const train::internal::LoadedRun& run,
     *source = o.horizon > 0 ? "--horizon" : "default (4): training dataset " + path + " not found";
     return;
   }
-  train::TrainConfig c = run.config;
-  c.data = path;
-  const train::internal::DataSource src = train::internal::OpenData(c);
-  if (src.fingerprint != run.state.fingerprint)
-    throw std::invalid_argument(path + ": dataset fingerprint " + src.fingerprint +
+  const dataset::DatasetInfo info = dataset::ReadInfo(path);
+  const std::string fingerprint = dataset::Fingerprint(info);
+  if (fingerprint != run.state.fingerprint)
+    throw std::invalid_argument(path + ": dataset fingerprint " + fingerprint +
                                 " differs from the run's " + run.state.fingerprint +
                                 " (not the data it was trained on); pass --dataset with the "
                                 "training data, or --horizon");
-  const dataset::DatasetInfo info = dataset::ReadInfo(path);
   b->fps = info.fps;
   b->horizon = o.horizon > 0 ? o.horizon : info.horizon;
   *source = o.horizon > 0 ? "--horizon" : "dataset " + path;
@@ -251,14 +254,14 @@ ExportResult ExportBundle(const ExportOptions& o) {
   const fs::path out(o.out);
   if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
     throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
-  train::internal::LoadedRun run = train::internal::LoadRun(o.run);
+  internal::LoadedRun run = internal::LoadRun(o.run);
 
   ExportResult r;
   BundleInfo& b = r.info;
   b.path = o.out;
   b.format_version = kBundleFormatVersion;
   b.created_by = dataset::Version();
-  b.system = run.config.branches;
+  b.system = model::Name(run.config.branches);
   b.cameras = run.config.cameras;
   b.image_size = run.config.image_size;
   b.qpos_dim = run.state.qpos_dim;
@@ -278,10 +281,9 @@ ExportResult ExportBundle(const ExportOptions& o) {
     throw std::invalid_argument("--horizon " + std::to_string(b.horizon) + " exceeds the chunk " +
                                 std::to_string(b.chunk));
 
-  const fs::path tmp = o.out + ".partial";
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
+  base::ReplaceAtomic(o.out, [&](const std::string& partial) {
+    const fs::path tmp(partial);
+    fs::create_directories(tmp);
     std::vector<Tensor> tensors = internal::ModelTensors(run.ema);
     int64_t values = 0;
     for (const Tensor& t : tensors) values += int64_t(t.data.size() / 4);
@@ -330,25 +332,10 @@ ExportResult ExportBundle(const ExportOptions& o) {
                    {"denoiser_inputs", {"x [B, l, Da]", "k [B] int64", "cond [B, C]"}}};
     }
     WriteText((tmp / kJson).string(), j.dump(2) + "\n");
-    for (const auto& e : fs::directory_iterator(tmp)) {
-      FsyncPath(e.path().string(), false);
-      r.files.emplace_back(e.path().filename().string(), int64_t(fs::file_size(e.path())));
-    }
-    std::sort(r.files.begin(), r.files.end());
-    FsyncPath(tmp.string(), true);
-    // Swap the new folder in: the old bundle (if any) moves aside first, then goes.
-    const fs::path old = o.out + ".old.partial";
-    fs::remove_all(old);
-    if (fs::exists(out)) fs::rename(out, old);
-    fs::rename(tmp, out);
-    fs::remove_all(old);
-    const fs::path parent = fs::absolute(out).parent_path();
-    FsyncPath(parent.string(), true);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+  });
+  for (const auto& e : fs::directory_iterator(out))
+    r.files.emplace_back(e.path().filename().string(), int64_t(fs::file_size(e.path())));
+  std::sort(r.files.begin(), r.files.end());
   return r;
 }
 

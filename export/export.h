@@ -17,8 +17,9 @@
 // Input: run folders, bundles, Observation (plain arrays). Output: ActResult (plain arrays).
 // Units: images uint8 RGB [H, W, 3]; qpos and actions in the dataset's raw units (rad, m,
 // gripper 0..1); times in milliseconds.
-// Depends on: train (its model), LibTorch, OpenCV, Eigen and onnx/protobuf, all PRIVATE: this
-// header includes only the standard library. Must not depend on ingest.
+// Depends on: model (the networks), train (its config), LibTorch, OpenCV, Eigen and
+// onnx/protobuf, all PRIVATE: this header includes only the standard library and the torch-free
+// model/config.h. Must not depend on ingest.
 #pragma once
 
 #include <cstdint>
@@ -26,7 +27,21 @@
 #include <string>
 #include <vector>
 
+#include "model/config.h"
+
 namespace d3p::export_ {
+
+// Which branches a Policy samples: auto = the bundle's system; a dual bundle may run one.
+enum class BranchChoice { kAuto, kDual, kVisual, kFused };
+// How the overlapping chunks of recent queries give the executed action: authors (argmax of
+// eta^i / L), lowest_loss ('rp. Aggr.': the lower-loss chunk of this query), newest (single
+// branch: its newest chunk).
+enum class Aggregation { kAuthors, kLowestLoss, kNewest };
+const char* Name(BranchChoice v);  // "auto" | "dual" | "visual" | "fused"
+const char* Name(Aggregation v);   // "authors" | "lowest_loss" | "newest"
+// Throw std::invalid_argument naming the value and the accepted names.
+BranchChoice ParseBranchChoice(const std::string& name);
+Aggregation ParseAggregation(const std::string& name);
 
 // The bundle layout version this build writes and the newest it reads.
 inline constexpr int kBundleFormatVersion = 1;
@@ -95,11 +110,9 @@ struct Observation {
 };
 
 struct PolicyOptions {
-  std::string device = "cpu";           // "cpu" or "cuda" (needs a CUDA LibTorch)
-  std::string branches = "auto";        // auto (the bundle's system) | dual | visual | fused
-  std::string aggregation = "authors";  // authors (argmax of eta^i / L) | lowest_loss
-                                        // ('rp. Aggr.': the lower-loss chunk of this query)
-                                        // | newest (single branch: its newest chunk)
+  model::Device device = model::Device::kCpu;  // cuda needs a CUDA LibTorch
+  BranchChoice branches = BranchChoice::kAuto;
+  Aggregation aggregation = Aggregation::kAuthors;
   int sampling_steps = 0;   // 0 = K; fewer: diffusers "leading" spacing (K = 10: 27, 24, ..., 0)
   int test_samples = 10;    // draws of (k, eps) per branch for the test-time loss
   double eta = 0.97;        // temporal decay of the aggregation
@@ -200,7 +213,7 @@ struct BenchInferOptions {
   std::vector<std::string> presets = {"tiny", "paper"};  // configs/NAME.yaml
   int queries = 3;           // timed queries per side (median)
   int warmup = 1;            // untimed queries first
-  std::string device = "cpu";
+  model::Device device = model::Device::kCpu;
   int threads = 0;
   int sampling_steps = 0;    // 0 = K
 };

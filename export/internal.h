@@ -9,7 +9,8 @@
 
 #include "export/export.h"
 #include "export/runtime_math.h"
-#include "train/model.h"
+#include "model/model.h"
+#include "train/train.h"
 
 namespace d3p::export_::internal {
 
@@ -17,23 +18,22 @@ namespace d3p::export_::internal {
 struct LoadedBundle {
   BundleInfo info;
   train::TrainConfig config;
-  train::internal::Policy model{nullptr};
+  model::Policy model{nullptr};
 };
+// What export needs from a run: the EMA policy in eval mode, its config and run state.
+struct LoadedRun {
+  train::TrainConfig config;
+  model::RunState state;
+  model::Policy ema{nullptr};
+};
+// `path`: a run folder (uses RUN/checkpoint.pt) or a checkpoint file.
+LoadedRun LoadRun(const std::string& path, torch::Device device = torch::kCPU);
+
 // Reads bundle.json and weights.safetensors into a freshly built model on `device`.
 LoadedBundle LoadBundle(const std::string& bundle, torch::Device device);
 
 // The tensors of the weight file: NamedTensors of the model, float32, names as in the module.
-std::vector<Tensor> ModelTensors(train::internal::Policy& model);
-
-// Timesteps of the reverse process with `steps` of K training steps: K-1, ..., 0 for steps = K;
-// else diffusers' "leading" spacing: t_i = i * (K / steps) for i = steps-1 .. 0. Throws
-// std::invalid_argument for steps outside [1, K].
-std::vector<int> SamplingTimesteps(int train_steps, int steps);
-
-// diffusers DDPMScheduler.step (epsilon prediction, clip_sample, fixed_small) from t to
-// prev_t (< 0: alpha_prod_prev = 1). `noise` [B, l, Da] is used only when t > 0.
-torch::Tensor DdpmStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t, int prev_t,
-                       const train::NoiseSchedule& s, const torch::Tensor& noise);
+std::vector<Tensor> ModelTensors(model::Policy& model);
 
 // The random draws of one query, made on the CPU from a seeded generator.
 struct QueryDraws {
@@ -46,17 +46,17 @@ QueryDraws MakeQueryDraws(at::Generator& gen, int branches, int steps, int chunk
                           int test_samples, int train_steps);
 
 // Reverse diffusion of B chunks with conditions `cond` [B, C] in one batched loop.
-torch::Tensor SampleBatched(train::internal::Policy& model, const torch::Tensor& cond,
+torch::Tensor SampleBatched(model::Policy& model, const torch::Tensor& cond,
                             const QueryDraws& d, const std::vector<int>& timesteps,
-                            const train::NoiseSchedule& s);
+                            const model::NoiseSchedule& s);
 // The same as B separate loops of batch 1 (the authors' code).
-torch::Tensor SampleSequential(train::internal::Policy& model, const torch::Tensor& cond,
+torch::Tensor SampleSequential(model::Policy& model, const torch::Tensor& cond,
                                const QueryDraws& d, const std::vector<int>& timesteps,
-                               const train::NoiseSchedule& s);
+                               const model::NoiseSchedule& s);
 // Test-time loss (reference §6.2) of each chunk a_hat [B, l, Da] under its condition: mean
 // over the n draws, positions and dims of (eps_hat(sqrt(ab_k) a + sqrt(1-ab_k) eps, k, c) -
 // eps)^2. `batched`: one denoiser call on B*n rows; else one call of n rows per branch. -> [B]
-torch::Tensor TestTimeLoss(train::internal::Policy& model, const torch::Tensor& a_hat,
+torch::Tensor TestTimeLoss(model::Policy& model, const torch::Tensor& a_hat,
                            const torch::Tensor& cond, const QueryDraws& d,
                            const torch::Tensor& alphas_cumprod, bool batched);
 

@@ -278,9 +278,9 @@ std::string CondBlock(Graph& g, const std::string& x, const std::string& mish_co
   return g.Op("Add", {h, skip});
 }
 
-std::map<std::string, torch::Tensor> Weights(train::internal::Policy& model) {
+std::map<std::string, torch::Tensor> Weights(model::Policy& model) {
   std::map<std::string, torch::Tensor> w;
-  for (auto& [name, t] : train::internal::NamedTensors(*model)) w[name] = t;
+  for (auto& [name, t] : model::NamedTensors(*model)) w[name] = t;
   return w;
 }
 
@@ -304,13 +304,13 @@ std::vector<std::string> WriteOnnx(const LoadedBundle& b, const std::string& dir
       f.push_back(ViewEncoder(g, g.Gather("images", int64_t(v), 1), "encoder_" + c.cameras[v], c));
     const std::string z = f.size() == 1 ? f[0] : g.Concat(f, 1);
     Output(gp, z, "z", g, {"N", std::to_string(model->z_dim)});
-    if (c.branches != "visual") {
+    if (c.branches != model::Branches::kVisual) {
       const int n = b.info.qpos_dim;
       std::vector<float> center = b.info.qpos_center, range = b.info.qpos_range;
       const std::string qn = g.Op("Div", {g.Op("Sub", {"qpos", g.Floats(center, {1, n})}),
                                           g.Floats(range, {1, n})});
       std::string ff;
-      if (c.fused_condition == "concat") {
+      if (c.fused_condition == model::FusedCondition::kConcat) {
         ff = g.Concat({z, qn}, 1);
       } else {
         const std::string f1 = g.Linear(qn, "fc_act"), f2 = g.Linear(z, "fc_vis");

@@ -15,7 +15,7 @@ struct Policy::Impl {
   LoadedBundle b;
   PolicyOptions o;
   torch::Device device{torch::kCPU};
-  train::NoiseSchedule schedule;
+  model::NoiseSchedule schedule;
   torch::Tensor alphas_cumprod;  // [K] on the device
   std::vector<int> timesteps;
   std::vector<int> sampled;      // branch ids sampled per query (0 visual, 1 fused)
@@ -41,18 +41,14 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   auto p = std::make_unique<Policy::Impl>();
   const BundleInfo& info = b.info;
   p->o = o;
-  if (o.device == "cuda") {
+  if (o.device == model::Device::kCuda) {
     if (!torch::cuda::is_available())
       throw std::invalid_argument("device 'cuda': this LibTorch build has no CUDA device");
     p->device = torch::Device(torch::kCUDA);
-  } else if (o.device != "cpu") {
-    throw std::invalid_argument("device '" + o.device + "': expected cpu or cuda");
   }
   if (o.threads > 0) torch::set_num_threads(o.threads);
   // Branches.
-  std::string mode = o.branches == "auto" ? info.system : o.branches;
-  if (mode != "dual" && mode != "visual" && mode != "fused")
-    throw std::invalid_argument("branches '" + o.branches + "': expected auto, dual, visual or fused");
+  const std::string mode = o.branches == BranchChoice::kAuto ? info.system : Name(o.branches);
   if (info.system != "dual" && mode != info.system)
     throw std::invalid_argument("branches '" + mode + "': the bundle's system is '" + info.system +
                                 "' (one branch only)");
@@ -69,26 +65,27 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   ao.horizon = p->horizon;
   ao.branches = static_cast<int>(p->sampled.size());
   ao.eta = o.eta;
-  if (o.aggregation == "authors") {
-    ao.rule = AggregationRule::kAuthors;
-  } else if (o.aggregation == "lowest_loss") {
-    ao.rule = AggregationRule::kLowestLoss;
-  } else if (o.aggregation == "newest") {
-    if (ao.branches != 1)
-      throw std::invalid_argument("aggregation 'newest' needs one branch (branches visual or "
-                                  "fused); with two use 'lowest_loss' ('rp. Aggr.')");
-    ao.rule = AggregationRule::kBranch0;
-  } else {
-    throw std::invalid_argument("aggregation '" + o.aggregation +
-                                "': expected authors, lowest_loss or newest");
+  switch (o.aggregation) {
+    case Aggregation::kAuthors:
+      ao.rule = AggregationRule::kAuthors;
+      break;
+    case Aggregation::kLowestLoss:
+      ao.rule = AggregationRule::kLowestLoss;
+      break;
+    case Aggregation::kNewest:
+      if (ao.branches != 1)
+        throw std::invalid_argument("aggregation 'newest' needs one branch (branches visual or "
+                                    "fused); with two use 'lowest_loss' ('rp. Aggr.')");
+      ao.rule = AggregationRule::kBranch0;
+      break;
   }
   p->aggregator = std::make_unique<Aggregator>(ao, info.action_dim);
   // Sampling.
   const int steps = o.sampling_steps > 0 ? o.sampling_steps : info.diffusion_steps;
-  p->timesteps = SamplingTimesteps(info.diffusion_steps, steps);
+  p->timesteps = model::SamplingTimesteps(info.diffusion_steps, steps);
   if (o.test_samples < 1)
     throw std::invalid_argument("test_samples must be >= 1, got " + std::to_string(o.test_samples));
-  p->schedule = train::MakeNoiseSchedule(info.diffusion_steps);
+  p->schedule = model::MakeNoiseSchedule(info.diffusion_steps);
   p->alphas_cumprod =
       torch::tensor(std::vector<float>(p->schedule.alphas_cumprod.begin(),
                                        p->schedule.alphas_cumprod.end()))
@@ -119,8 +116,9 @@ Policy internal::MakePolicy(LoadedBundle bundle, const PolicyOptions& options) {
 }
 
 Policy::Policy(const std::string& bundle, const PolicyOptions& options) {
-  const torch::Device dev = options.device == "cuda" ? torch::Device(torch::kCUDA) : torch::kCPU;
-  if (options.device == "cuda" && !torch::cuda::is_available())
+  const bool cuda = options.device == model::Device::kCuda;
+  const torch::Device dev = cuda ? torch::Device(torch::kCUDA) : torch::kCPU;
+  if (cuda && !torch::cuda::is_available())
     throw std::invalid_argument("device 'cuda': this LibTorch build has no CUDA device");
   impl_ = MakeImpl(LoadBundle(bundle, dev), options);
 }

@@ -1,109 +1,131 @@
 // Open-loop replay of a recorded episode (`d3p infer`) and its Fig. 6-like plot.
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
-#include "augment/augment.h"
+#include "base/base.h"
 #include "dataset/dataset.h"
 #include "export/export.h"
+#include "export/runtime_math.h"
 
 namespace d3p::export_ {
 namespace {
 
-ActTimings Median(const std::vector<ActTimings>& v) {
-  ActTimings m;
-  if (v.empty()) return m;
-  auto med = [&](double ActTimings::*f) {
-    std::vector<double> x;
-    for (const auto& t : v) x.push_back(t.*f);
-    std::sort(x.begin(), x.end());
-    return x.size() % 2 ? x[x.size() / 2] : 0.5 * (x[x.size() / 2 - 1] + x[x.size() / 2]);
-  };
-  for (auto f : {&ActTimings::encoder_ms, &ActTimings::dko_ms, &ActTimings::fusion_ms,
-                 &ActTimings::sampling_ms, &ActTimings::test_loss_ms, &ActTimings::aggregation_ms,
-                 &ActTimings::total_ms})
-    m.*f = med(f);
-  return m;
+
+constexpr base::Rgb kRecorded{150, 150, 150};
+constexpr base::Rgb kBranchRgb[2] = {base::kPalette[0], base::kPalette[1]};  // visual, fused
+const char* const kBranchName[2] = {"visual", "fused"};
+
+// The Fig. 6-like figure, two panels a row: one per action dimension over the frame (recorded
+// in gray, executed in blue where the visual branch's chunk ran and orange where the fused one
+// did, query instants as ticks on the top edge; the legend on the first), then the test-time
+// loss of every sampled branch at each query on a log axis. `names`: [Da] dimension names.
+void Plot(const ReplayResult& r, const std::vector<std::string>& names, const std::string& path) {
+  const int da = r.action_dim;
+  const double x_max = static_cast<double>(std::max<int64_t>(r.frames - 1, 1));
+  auto branch_of = [&](int64_t t) { return r.branch[t] == 0 ? 0 : 1; };
+  bool ran[2] = {false, false};
+  for (int64_t t = 0; t < r.frames; ++t) ran[branch_of(t)] = true;
+  std::vector<base::Axes> panels;
+  for (int d = 0; d < da; ++d) {
+    base::Axes a;
+    char title[160];
+    std::snprintf(title, sizeof(title), "%s  rmse %.4g", names[d].c_str(), r.rmse[d]);
+    a.title = title;
+    a.x_label = "frame";
+    a.y_label = names[d];
+    a.x_min = 0;
+    a.x_max = x_max;
+    a.x_marks.assign(r.query_frames.begin(), r.query_frames.end());
+    const bool legend = d == 0;
+    base::Series rec;
+    rec.name = legend ? "recorded" : "";
+    rec.rgb = kRecorded;
+    rec.line_px = 2;
+    for (int64_t t = 0; t < r.frames; ++t) {
+      rec.xs.push_back(double(t));
+      rec.ys.push_back(r.recorded[t * da + d]);
+    }
+    a.series.push_back(std::move(rec));
+    // The legend's executed entries, in branch order, for the branches that ran.
+    for (int b = 0; b < 2 && legend; ++b)
+      if (ran[b]) {
+        base::Series entry;
+        entry.name = std::string("executed, ") + kBranchName[b];
+        entry.rgb = kBranchRgb[b];
+        a.series.push_back(std::move(entry));
+      }
+    // Executed: one line per run of frames from the same branch, joined to the run before it;
+    // dots coloured by the branch of their own frame.
+    for (int64_t t0 = 0; t0 < r.frames;) {
+      int64_t t1 = t0;
+      const int b = branch_of(t0);
+      while (t1 + 1 < r.frames && branch_of(t1 + 1) == b) ++t1;
+      base::Series run;
+      run.rgb = kBranchRgb[b];
+      for (int64_t t = std::max<int64_t>(t0 - 1, 0); t <= t1; ++t) {
+        run.xs.push_back(double(t));
+        run.ys.push_back(r.predicted[t * da + d]);
+      }
+      a.series.push_back(std::move(run));
+      t0 = t1 + 1;
+    }
+    for (int b = 0; b < 2; ++b) {
+      base::Series dots;
+      dots.rgb = kBranchRgb[b];
+      dots.line_px = 0;
+      dots.dot_px = 2;
+      for (int64_t t = 0; t < r.frames; ++t)
+        if (branch_of(t) == b) {
+          dots.xs.push_back(double(t));
+          dots.ys.push_back(r.predicted[t * da + d]);
+        }
+      if (!dots.xs.empty()) a.series.push_back(std::move(dots));
+    }
+    panels.push_back(std::move(a));
+  }
+  base::Axes loss;
+  loss.title = "test-time loss per query";
+  loss.x_label = "frame";
+  loss.y_label = "loss";
+  loss.log_y = true;
+  loss.x_min = 0;
+  loss.x_max = x_max;
+  for (size_t b = 0; b < r.sampled.size(); ++b) {
+    const int branch = r.sampled[b] == 0 ? 0 : 1;
+    base::Series s;
+    s.name = kBranchName[branch];
+    s.rgb = kBranchRgb[branch];
+    s.line_px = 1;
+    s.dot_px = 3;
+    for (size_t q = 0; q < r.losses.size() && q < r.query_frames.size(); ++q)
+      if (b < r.losses[q].size()) {
+        s.xs.push_back(double(r.query_frames[q]));
+        s.ys.push_back(r.losses[q][b]);
+      }
+    loss.series.push_back(std::move(s));
+  }
+  panels.push_back(std::move(loss));
+  base::PlotLayout layout;
+  layout.columns = 2;
+  layout.panel_width = 520;
+  layout.panel_height = 240;
+  base::WritePng(path, base::RenderPlot(panels, layout));
 }
 
-// One panel per action dim: recorded (gray) vs executed (blue = visual, orange = fused rows),
-// query instants as ticks; a last panel with both branches' test-time losses per query (log y).
-void Plot(const ReplayResult& r, const std::string& path) {
-  const int da = r.action_dim, cols = 2, rows = (da + 1 + cols - 1) / cols;
-  const int pw = 420, ph = 170, m = 34;
-  cv::Mat img(rows * ph, cols * pw, CV_8UC3, cv::Scalar(255, 255, 255));  // RGB order
-  const cv::Scalar gray(150, 150, 150), blue(31, 119, 180), orange(255, 127, 14), black(0, 0, 0);
-  const int64_t t_n = std::max<int64_t>(r.frames, 2);
-  auto panel = [&](int i, double lo, double hi, const std::string& title, auto&& draw) {
-    const int x0 = (i % cols) * pw + m, y0 = (i / cols) * ph + 18, w = pw - m - 10, h = ph - 40;
-    if (!(hi > lo)) hi = lo + 1;
-    cv::rectangle(img, {x0, y0}, {x0 + w, y0 + h}, black, 1);
-    cv::putText(img, title, {x0, y0 - 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%.3g", hi);
-    cv::putText(img, buf, {x0 - m + 2, y0 + 10}, cv::FONT_HERSHEY_SIMPLEX, 0.3, black, 1, cv::LINE_AA);
-    std::snprintf(buf, sizeof(buf), "%.3g", lo);
-    cv::putText(img, buf, {x0 - m + 2, y0 + h}, cv::FONT_HERSHEY_SIMPLEX, 0.3, black, 1, cv::LINE_AA);
-    auto px = [&](double t, double v) {
-      return cv::Point(x0 + int(t / double(t_n - 1) * w), y0 + int((hi - v) / (hi - lo) * h));
-    };
-    draw(px);
-  };
-  for (int d = 0; d < da; ++d) {
-    double lo = 1e300, hi = -1e300;
-    for (int64_t t = 0; t < r.frames; ++t)
-      for (float v : {r.recorded[t * da + d], r.predicted[t * da + d]}) {
-        lo = std::min(lo, double(v));
-        hi = std::max(hi, double(v));
-      }
-    const double pad = 0.05 * std::max(hi - lo, 1e-6);
-    char title[96];
-    std::snprintf(title, sizeof(title), "action %d  rmse %.4g", d, r.rmse[d]);
-    panel(d, lo - pad, hi + pad, title, [&](auto px) {
-      for (int64_t q : r.query_frames) {
-        auto a = px(double(q), hi + pad);
-        cv::line(img, a, {a.x, a.y + 4}, gray, 1);
-      }
-      for (int64_t t = 1; t < r.frames; ++t)
-        cv::line(img, px(t - 1, r.recorded[(t - 1) * da + d]), px(t, r.recorded[t * da + d]), gray,
-                 2, cv::LINE_AA);
-      for (int64_t t = 0; t < r.frames; ++t) {
-        const cv::Scalar& c = r.branch[t] == 0 ? blue : orange;
-        if (t > 0)
-          cv::line(img, px(t - 1, r.predicted[(t - 1) * da + d]), px(t, r.predicted[t * da + d]), c,
-                   1, cv::LINE_AA);
-        cv::circle(img, px(t, r.predicted[t * da + d]), 2, c, cv::FILLED, cv::LINE_AA);
-      }
-    });
-  }
-  double lo = 1e300, hi = -1e300;
-  for (const auto& q : r.losses)
-    for (float v : q)
-      if (v > 0) {
-        lo = std::min(lo, std::log10(double(v)));
-        hi = std::max(hi, std::log10(double(v)));
-      }
-  if (lo > hi) lo = -3, hi = 0;
-  panel(da, lo - 0.1, hi + 0.1, "test-time loss (log10): blue visual, orange fused", [&](auto px) {
-    for (size_t b = 0; b < r.sampled.size(); ++b) {
-      const cv::Scalar& c = r.sampled[b] == 0 ? blue : orange;
-      for (size_t q = 0; q < r.losses.size(); ++q) {
-        const double v = std::log10(std::max(1e-12, double(r.losses[q][b])));
-        cv::circle(img, px(double(r.query_frames[q]), v), 3, c, cv::FILLED, cv::LINE_AA);
-        if (q > 0)
-          cv::line(img, px(double(r.query_frames[q - 1]),
-                           std::log10(std::max(1e-12, double(r.losses[q - 1][b])))),
-                   px(double(r.query_frames[q]), v), c, 1, cv::LINE_AA);
-      }
-    }
-  });
-  augment::RgbImage out;
-  out.height = img.rows;
-  out.width = img.cols;
-  out.pixels.assign(img.data, img.data + size_t(img.rows) * img.cols * 3);
-  augment::WritePng(path, out);
+// Names of the action dimensions: the dataset's joint names when actions are joint positions
+// of those joints, else "action D".
+std::vector<std::string> ActionNames(const dataset::DatasetInfo& info, int da) {
+  std::vector<std::string> names;
+  const bool joints = info.action_kind == "joint_position" &&
+                      static_cast<int>(info.joint_names.size()) == da;
+  for (int d = 0; d < da; ++d)
+    names.push_back(joints ? info.joint_names[d] : "action " + std::to_string(d));
+  return names;
 }
 
 }  // namespace
@@ -179,8 +201,8 @@ ReplayResult Replay(const ReplayOptions& o) {
     r.rmse[d] = std::sqrt(r.rmse[d] / double(std::max<int64_t>(1, ep.length)));
     r.mae[d] /= double(std::max<int64_t>(1, ep.length));
   }
-  r.median = Median(times);
-  if (!o.plot.empty()) Plot(r, o.plot);
+  r.median = internal::MedianTimings(times);
+  if (!o.plot.empty()) Plot(r, ActionNames(info, da), o.plot);
   return r;
 }
 

@@ -13,7 +13,15 @@
 #include <string>
 #include <vector>
 
+namespace d3p::export_ {
+struct ActTimings;  // export/export.h
+}  // namespace d3p::export_
+
 namespace d3p::export_::internal {
+
+// The median of every part of `v` (all zeros when empty), for the bench and replay
+// (export/bench.cc).
+ActTimings MedianTimings(const std::vector<ActTimings>& v);
 
 enum class AggregationRule {
   kAuthors,     // per future step, the stored candidate maximizing eta^index / test-time loss

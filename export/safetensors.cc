@@ -1,11 +1,10 @@
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "export/runtime_math.h"
 
 namespace d3p::export_::internal {
@@ -50,8 +49,7 @@ void WriteSafetensors(const std::string& path, const std::vector<Tensor>& tensor
   }
   std::string text = header.dump();
   while (text.size() % 8 != 0) text.push_back(' ');  // align the data to 8 bytes
-  const std::string partial = path + ".partial";
-  {
+  base::ReplaceAtomic(path, [&](const std::string& partial) {
     std::ofstream f(partial, std::ios::binary | std::ios::trunc);
     if (!f) throw std::runtime_error(partial + ": cannot create");
     uint64_t n = text.size();
@@ -63,15 +61,8 @@ void WriteSafetensors(const std::string& path, const std::vector<Tensor>& tensor
       f.write(reinterpret_cast<const char*>(t->data.data()),
               static_cast<std::streamsize>(t->data.size()));
     f.flush();
-    if (!f) {
-      unlink(partial.c_str());
-      throw std::runtime_error(partial + ": write failed (disk full?)");
-    }
-  }
-  if (std::rename(partial.c_str(), path.c_str()) != 0) {
-    unlink(partial.c_str());
-    throw std::runtime_error(path + ": cannot rename " + partial + " over it");
-  }
+    if (!f) throw std::runtime_error(partial + ": write failed (disk full?)");
+  });
 }
 
 std::vector<Tensor> ReadSafetensors(const std::string& path,

@@ -1,5 +1,4 @@
-// The inference sampler (reference §4.1, §6.1-6.2): timesteps, diffusers' DDPM step, the
-// per-query draws, batched and sequential reverse diffusion, the test-time loss, and the
+// The inference sampler (reference §4.1, §6.1-6.2) on model::DdpmStep: the per-query draws, batched and sequential reverse diffusion, the test-time loss, and the
 // observation preprocessing.
 #include <ATen/CPUGeneratorImpl.h>
 
@@ -10,30 +9,6 @@
 #include "export/internal.h"
 
 namespace d3p::export_::internal {
-
-std::vector<int> SamplingTimesteps(int train_steps, int steps) {
-  if (steps < 1 || steps > train_steps)
-    throw std::invalid_argument("sampling steps must be in [1, " + std::to_string(train_steps) +
-                                "] (K of training), got " + std::to_string(steps));
-  const int ratio = train_steps / steps;  // diffusers "leading": arange(steps) * ratio, reversed
-  std::vector<int> t;
-  for (int i = steps - 1; i >= 0; --i) t.push_back(i * ratio);
-  return t;
-}
-
-torch::Tensor DdpmStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t, int prev_t,
-                       const train::NoiseSchedule& s, const torch::Tensor& noise) {
-  const double ab = s.alphas_cumprod.at(t);
-  const double ab_prev = prev_t >= 0 ? s.alphas_cumprod.at(prev_t) : 1.0;
-  const double beta_prod = 1 - ab, beta_prod_prev = 1 - ab_prev;
-  const double alpha = ab / ab_prev, beta = 1 - alpha;
-  auto x0 = ((x - std::sqrt(beta_prod) * eps_hat) / std::sqrt(ab)).clamp(-1, 1);
-  auto mean = (std::sqrt(ab_prev) * beta / beta_prod) * x0 +
-              (std::sqrt(alpha) * beta_prod_prev / beta_prod) * x;
-  if (t == 0) return mean;
-  const double var = std::max(1e-20, beta_prod_prev / beta_prod * beta);
-  return mean + std::sqrt(var) * noise;
-}
 
 QueryDraws MakeQueryDraws(at::Generator& gen, int b, int steps, int l, int da, int n, int k) {
   QueryDraws d;
@@ -46,30 +21,30 @@ QueryDraws MakeQueryDraws(at::Generator& gen, int b, int steps, int l, int da, i
 
 namespace {
 
-torch::Tensor Loop(train::internal::Policy& model, const torch::Tensor& cond, torch::Tensor x,
+torch::Tensor Loop(model::Policy& model, const torch::Tensor& cond, torch::Tensor x,
                    const torch::Tensor& step_noise, const std::vector<int>& ts,
-                   const train::NoiseSchedule& s) {
+                   const model::NoiseSchedule& s) {
   const int ratio = s.betas.size() / ts.size();
   auto k = torch::empty({x.size(0)}, torch::TensorOptions().dtype(torch::kLong).device(x.device()));
   for (size_t i = 0; i < ts.size(); ++i) {
     k.fill_(ts[i]);
     auto eps = model->Denoise(x, k, cond);
-    x = DdpmStep(x, eps, ts[i], ts[i] - ratio, s, step_noise[i]);
+    x = model::DdpmStep(x, eps, ts[i], ts[i] - ratio, s, step_noise[i]);
   }
   return x;
 }
 
 }  // namespace
 
-torch::Tensor SampleBatched(train::internal::Policy& model, const torch::Tensor& cond,
+torch::Tensor SampleBatched(model::Policy& model, const torch::Tensor& cond,
                             const QueryDraws& d, const std::vector<int>& ts,
-                            const train::NoiseSchedule& s) {
+                            const model::NoiseSchedule& s) {
   return Loop(model, cond, d.x_init, d.step, ts, s);
 }
 
-torch::Tensor SampleSequential(train::internal::Policy& model, const torch::Tensor& cond,
+torch::Tensor SampleSequential(model::Policy& model, const torch::Tensor& cond,
                                const QueryDraws& d, const std::vector<int>& ts,
-                               const train::NoiseSchedule& s) {
+                               const model::NoiseSchedule& s) {
   std::vector<torch::Tensor> out;
   for (int64_t b = 0; b < cond.size(0); ++b)
     out.push_back(Loop(model, cond.slice(0, b, b + 1), d.x_init.slice(0, b, b + 1),
@@ -77,7 +52,7 @@ torch::Tensor SampleSequential(train::internal::Policy& model, const torch::Tens
   return torch::cat(out);
 }
 
-torch::Tensor TestTimeLoss(train::internal::Policy& model, const torch::Tensor& a_hat,
+torch::Tensor TestTimeLoss(model::Policy& model, const torch::Tensor& a_hat,
                            const torch::Tensor& cond, const QueryDraws& d,
                            const torch::Tensor& alphas_cumprod, bool batched) {
   const int64_t b = a_hat.size(0), n = d.k.size(1);

@@ -30,11 +30,12 @@ void AddBenchInferCommand(CLI::App& bench) {
   cmd->add_option("--queries", o->queries, "timed queries per side")->default_val(3);
   cmd->add_option("--warmup", o->warmup, "untimed queries per side first")->default_val(1);
   cmd->add_option("--steps", o->sampling_steps, "sampling steps (0 = K)");
-  cmd->add_option("--device", o->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  AddEnumOption(cmd, "--device", &o->device, {model::Device::kCpu, model::Device::kCuda},
+                "cpu (default) or cuda");
   cmd->add_option("--threads", o->threads, "torch threads (0 = default)");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([o, json] {
-    nlohmann::ordered_json out = {{"device", o->device}, {"queries", o->queries},
+    nlohmann::ordered_json out = {{"device", model::Name(o->device)}, {"queries", o->queries},
                                   {"presets", nlohmann::json::array()}};
     for (const auto& name : o->presets) {
       export_::BenchInferOptions one = *o;
@@ -48,7 +49,7 @@ void AddBenchInferCommand(CLI::App& bench) {
                                 {"ratio", r.ratio}});
       if (*json) continue;
       std::printf("%s (%lld params, K = %d, %s, median of %d):\n", r.preset.c_str(),
-                  static_cast<long long>(r.parameters), r.sampling_steps, o->device.c_str(),
+                  static_cast<long long>(r.parameters), r.sampling_steps, model::Name(o->device),
                   o->queries);
       std::printf("  %-16s %12s %12s\n", "ms per query", "batched", "sequential");
       const auto row = [](const char* n, double a, double b) {

@@ -3,10 +3,32 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
 namespace d3p::tools {
+
+namespace {
+std::atomic<bool> g_stop{false};
+std::atomic<bool> g_second_kills{false};
+extern "C" void OnStopSignal(int sig) {
+  g_stop.store(true);
+  if (g_second_kills.load()) std::signal(sig, SIG_DFL);
+}
+}  // namespace
+
+StopOnSignals::StopOnSignals(bool second_kills) {
+  g_stop.store(false);
+  g_second_kills.store(second_kills);
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+}
+StopOnSignals::~StopOnSignals() {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
+const std::atomic<bool>* StopOnSignals::flag() const { return &g_stop; }
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -58,50 +80,6 @@ std::string HumanBytes(int64_t bytes) {
 nlohmann::ordered_json StatsJson(const dataset::Stats& s) {
   return {{"p02", s.p02}, {"p98", s.p98}, {"min", s.min},
           {"max", s.max}, {"mean", s.mean}, {"std", s.std}};
-}
-
-nlohmann::ordered_json InfoJson(const dataset::DatasetInfo& info) {
-  using json = nlohmann::ordered_json;
-  json cams = json::array();
-  for (const auto& c : info.cameras)
-    cams.push_back({{"name", c.name}, {"height", c.height}, {"width", c.width}});
-  json splits = json::object();
-  for (const auto& [name, ids] : info.splits) splits[name] = ids;
-  int64_t success = 0, failure = 0;
-  for (const auto& e : info.episodes) {
-    success += e.success == 1;
-    failure += e.success == 0;
-  }
-  json prov = json::parse(info.provenance_json.empty() ? "{}" : info.provenance_json, nullptr,
-                          false);
-  if (prov.is_discarded()) prov = info.provenance_json;
-  return {
-      {"path", info.path},
-      {"format_version", info.format_version},
-      {"created_by", info.created_by},
-      {"episodes", info.episodes.size()},
-      {"frames", info.num_frames},
-      {"windows", info.num_windows},
-      {"cameras", cams},
-      {"qpos_dim", info.qpos_dim},
-      {"action_dim", info.action_dim},
-      {"joint_names", info.joint_names},
-      {"action_kind", info.action_kind},
-      {"fps", info.fps},
-      {"horizon", info.horizon},
-      {"chunk", info.chunk},
-      {"pad_mode", dataset::PadModeName(info.pad_mode)},
-      {"zstd_level", info.zstd_level},
-      {"success", {{"success", success}, {"failure", failure},
-                   {"unknown", static_cast<int64_t>(info.episodes.size()) - success - failure}}},
-      {"splits", splits},
-      {"stats", {{"qpos", StatsJson(info.qpos_stats)}, {"action", StatsJson(info.action_stats)}}},
-      {"provenance", prov},
-      {"file_bytes", info.file_bytes},
-      {"raw_bytes", info.raw_bytes},
-      {"compression_ratio",
-       info.file_bytes > 0 ? static_cast<double>(info.raw_bytes) / info.file_bytes : 0.0},
-  };
 }
 
 }  // namespace d3p::tools

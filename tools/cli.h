@@ -5,8 +5,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -46,6 +49,16 @@ void AddBenchRecordCommand(CLI::App& bench);  // registered from main.cc after `
 void AddBenchTrainCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 void AddBenchInferCommand(CLI::App& bench);  // only with D3P_WITH_TORCH
 
+// An option bound to an enum through its Name(): `values` are the accepted names, shown in the
+// help; anything else is refused by CLI11 naming the accepted ones.
+template <typename E>
+CLI::Option* AddEnumOption(CLI::App* cmd, const std::string& flag, E* target,
+                           std::initializer_list<E> values, const std::string& help) {
+  std::map<std::string, E> names;
+  for (E v : values) names[Name(v)] = v;
+  return cmd->add_option(flag, *target, help)->transform(CLI::CheckedTransformer(names));
+}
+
 // A progress bar on stderr, shown only when stderr is a terminal and the work has run for more
 // than a second; silent in pipes and CI.
 class Progress {
@@ -63,8 +76,17 @@ class Progress {
   int64_t last_draw_ns_ = 0;
 };
 
-// JSON of the dataset description, the `d3p info --json` document.
-nlohmann::ordered_json InfoJson(const dataset::DatasetInfo& info);
+// While alive, SIGINT and SIGTERM set flag() instead of killing the process (a long command
+// stops cleanly: record ends its episode, train saves a checkpoint). With `second_kills`, the
+// first signal restores the default action, so a second one kills as usual. One at a time.
+class StopOnSignals {
+ public:
+  explicit StopOnSignals(bool second_kills);
+  ~StopOnSignals();  // restores the default actions
+  const std::atomic<bool>* flag() const;
+};
+
+// {"p02", "p98", "min", "max", "mean", "std"} of one stream, as `d3p stats --json` prints it.
 nlohmann::ordered_json StatsJson(const dataset::Stats& s);
 // "1.2 MB"
 std::string HumanBytes(int64_t bytes);

@@ -3,6 +3,7 @@
 
 #include "export/export.h"
 #include "tools/cli.h"
+#include "tools/policy_flags.h"
 
 namespace d3p::tools {
 
@@ -18,22 +19,8 @@ void AddInferCommand(CLI::App& app) {
   cmd->add_option("--episode", o->episode, "episode id")->default_val(0);
   cmd->add_option("--plot", o->plot, "write a PNG (recorded gray; executed blue = visual, "
                                      "orange = fused; last panel: test-time losses)");
-  cmd->add_option("--branches", o->policy.branches, "auto | dual | visual | fused")
-      ->check(CLI::IsMember({"auto", "dual", "visual", "fused"}));
-  cmd->add_option("--aggregation", o->policy.aggregation,
-                  "authors | lowest_loss ('rp. Aggr.') | newest (single branch)")
-      ->check(CLI::IsMember({"authors", "lowest_loss", "newest"}));
-  cmd->add_option("--steps", o->policy.sampling_steps, "sampling steps (0 = K; e.g. 10)");
-  cmd->add_option("--horizon", o->policy.horizon, "rows executed per query (0 = the bundle's h)");
-  cmd->add_option("--smooth-window", o->policy.smooth_window,
-                  "Savitzky-Golay window (-1 = the authors' h/2+1, 0 = off)");
-  cmd->add_option("--smooth-order", o->policy.smooth_order, "Savitzky-Golay order");
+  AddPolicyFlags(cmd, &o->policy);
   cmd->add_option("--seed", o->policy.seed, "noise seed");
-  cmd->add_option("--device", o->policy.device, "cpu or cuda")
-      ->check(CLI::IsMember({"cpu", "cuda"}));
-  cmd->add_option("--threads", o->policy.threads, "torch threads (0 = default)");
-  cmd->add_flag("--sequential", [o](int64_t) { o->policy.batched = false; },
-                "the authors' sequential passes instead of one batched pass");
   cmd->add_flag("--json", *json, "print everything as JSON (per-frame arrays included)");
   cmd->callback([o, json] {
     const export_::ReplayResult r = export_::Replay(*o);

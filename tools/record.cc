@@ -1,6 +1,5 @@
 // d3p record -o OUT.h5 [mapping flags as d3p ingest]: live ROS 2 topics over Cyclone DDS ->
 // episodes appended to a dataset.
-#include <csignal>
 #include <fstream>
 #include <iostream>
 
@@ -9,17 +8,6 @@
 #include "tools/mapping_flags.h"
 
 namespace d3p::tools {
-namespace {
-
-std::atomic<bool> g_stop{false};
-
-// First SIGINT/SIGTERM: end the episode cleanly and exit; a second one kills as usual.
-void OnSignal(int sig) {
-  g_stop.store(true);
-  std::signal(sig, SIG_DFL);
-}
-
-}  // namespace
 
 void AddRecordCommand(CLI::App& app) {
   struct Opts {
@@ -61,13 +49,14 @@ void AddRecordCommand(CLI::App& app) {
   cmd->callback([o, cmd] {
     ApplyMappingFlags(*cmd, &o->map, &o->rec.ingest);
     o->rec.keyboard = !o->no_keys;
-    o->rec.stop = &g_stop;
     o->rec.log = [](const std::string& line) { std::cerr << line << "\n"; };
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
-    record::RecordReport r = record::Record(o->rec);
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
+    record::RecordReport r;
+    {
+      // First SIGINT/SIGTERM: end the episode cleanly and exit; a second one kills as usual.
+      StopOnSignals signals(/*second_kills=*/true);
+      o->rec.stop = signals.flag();
+      r = record::Record(o->rec);
+    }
     if (!o->report.empty()) {
       std::ofstream f(o->report);
       f << record::RecordReportJson(r) << "\n";

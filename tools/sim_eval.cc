@@ -5,7 +5,8 @@
 
 #include "export/export.h"
 #include "tools/cli.h"
-#include "tools/sim/sim.h"
+#include "tools/policy_flags.h"
+#include "sim/sim.h"
 
 namespace d3p::tools {
 namespace {
@@ -59,15 +60,7 @@ void AddSimEvalCommand(CLI::App& sim) {
   cmd->add_option("--seed", o->eval.seed, "seed of episode 0")->default_val(1000);
   cmd->add_option("--init", o->init, "fixed (home pose) | random (+-10 deg per joint, as the paper)")
       ->default_val("fixed")->check(CLI::IsMember({"fixed", "random"}));
-  cmd->add_option("--branches", o->policy.branches, "auto | dual | visual | fused")
-      ->default_val("auto");
-  cmd->add_option("--aggregation", o->policy.aggregation, "authors | lowest_loss | newest")
-      ->default_val("authors");
-  cmd->add_option("--sampling-steps", o->policy.sampling_steps,
-                  "reverse diffusion steps (0 = the trained K; 10 as the paper's real robot)")
-      ->default_val(0);
-  cmd->add_option("--horizon", o->policy.horizon, "actions executed per query (0 = the bundle's h)")
-      ->default_val(0);
+  AddPolicyFlags(cmd, &o->policy);
   cmd->add_option("--video", o->eval.strip_dir, "write one PNG strip per episode into DIR");
   cmd->add_flag("--json", o->json, "print JSON (key success_rate)");
   cmd->callback([o] {

@@ -64,12 +64,12 @@ void AddTrainCommand(CLI::App& app) {
     }
     if (!o->data.empty()) c.data = o->data;
     if (!o->out.empty()) c.out = o->out;
-    if (!o->device.empty()) c.device = o->device;
+    if (!o->device.empty()) c.device = model::ParseDevice(o->device);
     if (o->steps >= 0) c.steps = o->steps;
     if (o->batch >= 0) c.batch_size = o->batch;
     if (o->seed >= 0) c.seed = static_cast<uint64_t>(o->seed);
     if (o->count) {
-      train::ParameterCount pc = train::CountParameters(c);
+      model::ParameterCount pc = train::CountParameters(c);
       if (o->json) {
         nlohmann::json j = {{"total", pc.total}, {"trainable", pc.trainable}};
         for (const auto& [k, v] : pc.parts) j["parts"][k] = v;
@@ -88,7 +88,7 @@ void AddTrainCommand(CLI::App& app) {
     const bool lead = par.launch.rank == 0;  // only rank 0 talks (and writes OUT/)
     const bool resume =
         o->resume || (o->auto_resume && std::filesystem::exists(c.out + "/checkpoint.pt"));
-    train::ParameterCount pc = train::CountParameters(c);
+    model::ParameterCount pc = train::CountParameters(c);
     if (!o->json && lead)
       std::cerr << "model: " << pc.total << " parameters (" << pc.trainable << " trainable)\n";
     Progress bar("train");
@@ -97,6 +97,8 @@ void AddTrainCommand(CLI::App& app) {
     cb.message = [o, lead](const std::string& m) {
       if (!o->json && lead) std::cerr << "\r" << m << "\n";
     };
+    StopOnSignals signals(/*second_kills=*/false);  // SIGINT/SIGTERM: checkpoint, then exit 130
+    cb.stop = signals.flag();
     train::TrainResult r = train::Train(c, resume, cb, par);
     if (!lead) {
       if (r.interrupted) throw ExitStatus{130};

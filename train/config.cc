@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "train/train.h"
 
 namespace d3p::train {
@@ -23,6 +24,15 @@ struct Field {
   Setter set;
   Getter get;
 };
+
+std::string NameOf(model::Branches v) { return model::Name(v); }
+std::string NameOf(model::FusedCondition v) { return model::Name(v); }
+std::string NameOf(model::VisualCondition v) { return model::Name(v); }
+std::string NameOf(model::SwitchMode v) { return model::Name(v); }
+std::string NameOf(model::SwitchPer v) { return model::Name(v); }
+std::string NameOf(NormGuard v) { return Name(v); }
+std::string NameOf(Device v) { return model::Name(v); }
+std::string NameOf(augment::ShareMode v) { return augment::ShareModeName(v); }
 
 [[noreturn]] void Bad(const std::string& where, const std::string& key, const YAML::Node& v,
                       const std::string& want) {
@@ -72,6 +82,26 @@ Field Bool(const char* name, bool TrainConfig::*m) {
 Field Str(const char* name, std::string TrainConfig::*m) {
   return Num<std::string, std::string>(name, m, "a string");
 }
+// An enum key: one of `values`, written and read by its Name().
+template <typename E, typename M>
+Field Enum(const char* name, E M::*member, std::vector<E> values) {
+  return {name,
+          [name, member, values](const YAML::Node& v, const std::string& where, TrainConfig* c) {
+            std::string want = "one of ";
+            for (size_t i = 0; i < values.size(); ++i)
+              want += std::string(i ? "|" : "") + NameOf(values[i]);
+            const std::string text = As<std::string>(v, where, name, want.c_str());
+            for (E e : values)
+              if (text == NameOf(e)) {
+                c->*member = e;
+                return;
+              }
+            Bad(where, name, v, want);
+          },
+          [name, member](const TrainConfig& c, YAML::Emitter* e) {
+            *e << YAML::Key << name << YAML::Value << NameOf(c.*member);
+          }};
+}
 template <typename T>
 Field List(const char* name, std::vector<T> TrainConfig::*m, const char* want) {
   return {name,
@@ -95,9 +125,11 @@ const std::vector<Field>& Fields() {
       Int("action_dim", &TrainConfig::action_dim),
       Str("train_split", &TrainConfig::train_split),
       Str("val_split", &TrainConfig::val_split),
-      Str("norm_guard", &TrainConfig::norm_guard),
+      Enum("norm_guard", &TrainConfig::norm_guard, {NormGuard::kUnit, NormGuard::kAuthors}),
       Bool("augment", &TrainConfig::augment),
-      Str("augment_share", &TrainConfig::augment_share),
+      Enum("augment_share", &TrainConfig::augment_share,
+           {augment::ShareMode::kPerSample, augment::ShareMode::kPerBatch,
+            augment::ShareMode::kPerView}),
       Bool("augment_clip", &TrainConfig::augment_clip),
       Int("resnet_width", &TrainConfig::resnet_width),
       Int("gn_group_channels", &TrainConfig::gn_group_channels),
@@ -113,11 +145,16 @@ const std::vector<Field>& Fields() {
       Int("n_groups", &TrainConfig::n_groups),
       Int("time_embed_dim", &TrainConfig::time_embed_dim),
       Int("diffusion_steps", &TrainConfig::diffusion_steps),
-      Str("branches", &TrainConfig::branches),
-      Str("fused_condition", &TrainConfig::fused_condition),
-      Str("visual_condition", &TrainConfig::visual_condition),
-      Str("switch_mode", &TrainConfig::switch_mode),
-      Str("switch_per", &TrainConfig::switch_per),
+      Enum("branches", &model::ModelConfig::branches,
+           {model::Branches::kDual, model::Branches::kFused, model::Branches::kVisual}),
+      Enum("fused_condition", &model::ModelConfig::fused_condition,
+           {model::FusedCondition::kAttention, model::FusedCondition::kConcat}),
+      Enum("visual_condition", &model::ModelConfig::visual_condition,
+           {model::VisualCondition::kLatent, model::VisualCondition::kFeatures}),
+      Enum("switch_mode", &model::ModelConfig::switch_mode,
+           {model::SwitchMode::kBernoulli, model::SwitchMode::kBoth}),
+      Enum("switch_per", &model::ModelConfig::switch_per,
+           {model::SwitchPer::kSample, model::SwitchPer::kBatch}),
       Dbl("switch_prob", &TrainConfig::switch_prob),
       Bool("dko", &TrainConfig::dko),
       Bool("koopman_trainable", &TrainConfig::koopman_trainable),
@@ -140,7 +177,7 @@ const std::vector<Field>& Fields() {
       Dbl("ema_max", &TrainConfig::ema_max),
       U64("seed", &TrainConfig::seed),
       Str("out", &TrainConfig::out),
-      Str("device", &TrainConfig::device),
+      Enum("device", &TrainConfig::device, {Device::kCpu, Device::kCuda}),
       Int("threads", &TrainConfig::threads),
       Int("workers", &TrainConfig::workers),
       Int("prefetch", &TrainConfig::prefetch),
@@ -152,14 +189,6 @@ const std::vector<Field>& Fields() {
   return fields;
 }
 
-void OneOf(const std::string& key, const std::string& v, std::initializer_list<const char*> ok) {
-  std::string list;
-  for (const char* o : ok) {
-    if (v == o) return;
-    list += std::string(list.empty() ? "" : "|") + o;
-  }
-  throw std::invalid_argument("config key '" + key + "': '" + v + "' is not one of " + list);
-}
 void Positive(const std::string& key, double v) {
   if (!(v > 0)) throw std::invalid_argument("config key '" + key + "': must be > 0, got " +
                                             std::to_string(v));
@@ -172,6 +201,15 @@ void NonNegative(const std::string& key, double v) {
 
 }  // namespace
 }  // namespace internal
+
+namespace {
+const base::EnumName<NormGuard> kNormGuards[] = {{NormGuard::kUnit, "unit"},
+                                                 {NormGuard::kAuthors, "authors"}};
+}  // namespace
+const char* Name(NormGuard v) { return base::NameOf(v, kNormGuards); }
+NormGuard ParseNormGuard(const std::string& name) {
+  return base::ParseName(name, "norm_guard", kNormGuards);
+}
 
 std::string ConfigDir() {
   if (const char* env = std::getenv("D3P_CONFIG_DIR")) return env;
@@ -251,14 +289,6 @@ void ValidateConfig(const TrainConfig& c) {
   if (c.image_size < 32 || c.image_size % 32 != 0)
     throw std::invalid_argument("config key 'image_size': must be a multiple of 32 >= 32, got " +
                                 std::to_string(c.image_size));
-  OneOf("norm_guard", c.norm_guard, {"unit", "authors"});
-  OneOf("augment_share", c.augment_share, {"per_sample", "per_batch", "per_view"});
-  OneOf("branches", c.branches, {"dual", "fused", "visual"});
-  OneOf("fused_condition", c.fused_condition, {"attention", "concat"});
-  OneOf("visual_condition", c.visual_condition, {"latent", "features"});
-  OneOf("switch_mode", c.switch_mode, {"bernoulli", "both"});
-  OneOf("switch_per", c.switch_per, {"sample", "batch"});
-  OneOf("device", c.device, {"cpu", "cuda"});
   for (auto [k, v] : {std::pair<const char*, double>{"resnet_width", c.resnet_width},
                       {"gn_group_channels", c.gn_group_channels}, {"keypoints", c.keypoints},
                       {"feature_dim", c.feature_dim}, {"fused_dim", c.fused_dim},
@@ -293,12 +323,13 @@ void ValidateConfig(const TrainConfig& c) {
   if (c.kernel_size <= 0 || c.time_embed_dim % 2 != 0)
     throw std::invalid_argument("config key 'time_embed_dim': must be even");
   const int z = c.feature_dim * static_cast<int>(c.cameras.size());
-  if (c.branches == "dual" && c.visual_condition == "features" && c.fused_condition == "attention" &&
-      c.fused_dim != z)
+  using model::Branches;
+  if (c.branches == Branches::kDual && c.visual_condition == model::VisualCondition::kFeatures &&
+      c.fused_condition == model::FusedCondition::kAttention && c.fused_dim != z)
     throw std::invalid_argument("config key 'fused_dim': with visual_condition 'features' both "
                                 "branches share one UNet, so fused_dim must equal " +
                                 std::to_string(z) + " (feature_dim x cameras)");
-  if (c.branches == "dual" && c.fused_condition == "concat")
+  if (c.branches == Branches::kDual && c.fused_condition == model::FusedCondition::kConcat)
     throw std::invalid_argument("config key 'fused_condition': 'concat' has another width than "
                                 "the visual condition; use it with branches 'fused'");
 }

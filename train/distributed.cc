@@ -71,6 +71,7 @@ Group::Group(const ParallelOptions& p, const torch::Device& device)
   Impl& m = *impl_;
   m.opt = p;
   m.device = device;
+  if (world_ == 1) return;  // a single process: a group of one, every collective is the identity
   const Launch& l = p.launch;
   const std::string where = l.master_addr + ":" + std::to_string(l.master_port);
   const Ms timeout(int64_t(p.timeout_s * 1000));
@@ -233,6 +234,7 @@ void Group::Fail(const std::string& what, const std::string& error) {
 }
 
 void Group::AllreduceSum(torch::Tensor& t, const std::string& what) {
+  if (world_ == 1) return;
   Impl& m = *impl_;
   try {
     std::vector<at::Tensor> v = {m.host_staging ? t.to(torch::kCPU).contiguous() : t};
@@ -244,6 +246,14 @@ void Group::AllreduceSum(torch::Tensor& t, const std::string& what) {
 }
 
 double Group::AllreduceGrads(const std::vector<torch::Tensor>& params, double weight) {
+  if (world_ == 1) {
+    if (weight != 1.0) {
+      torch::NoGradGuard ng;
+      for (const auto& p : params)
+        if (p.grad().defined()) p.grad().mul_(weight);
+    }
+    return 0;
+  }
   Impl& m = *impl_;
   const double t0 = Now();
   if (m.buckets.empty()) {
@@ -307,6 +317,7 @@ double Group::AllreduceGrads(const std::vector<torch::Tensor>& params, double we
 }
 
 void Group::Broadcast(const std::vector<torch::Tensor>& tensors) {
+  if (world_ == 1) return;
   Impl& m = *impl_;
   try {
     torch::NoGradGuard ng;

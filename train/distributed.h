@@ -18,7 +18,8 @@ namespace d3p::train::internal {
 class Group {
  public:
   // Rendezvous with every rank of p.launch (blocks up to p.timeout_s). Throws
-  // std::runtime_error naming master_addr:master_port when the rendezvous fails.
+  // std::runtime_error naming master_addr:master_port when the rendezvous fails. World size 1
+  // (a single process) is a group of one: no store, every collective is the identity.
   Group(const ParallelOptions& p, const torch::Device& device);
   ~Group();
   Group(const Group&) = delete;

@@ -13,41 +13,6 @@
 namespace d3p::train::internal {
 namespace {
 
-uint64_t Fnv(uint64_t h, const void* data, size_t n) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
-  return h;
-}
-template <typename T>
-uint64_t FnvVec(uint64_t h, const std::vector<T>& v) {
-  return Fnv(h, v.data(), v.size() * sizeof(T));
-}
-
-std::string Fingerprint(const dataset::DatasetInfo& info) {
-  uint64_t h = 0xcbf29ce484222325ULL;
-  for (int64_t x : {info.num_frames, info.num_windows, int64_t(info.horizon), int64_t(info.chunk),
-                    int64_t(info.qpos_dim), int64_t(info.action_dim)})
-    h = Fnv(h, &x, sizeof(x));
-  for (const auto& e : info.episodes) {
-    h = Fnv(h, &e.start, sizeof(e.start));
-    h = Fnv(h, &e.length, sizeof(e.length));
-  }
-  for (const auto& c : info.cameras) {
-    h = Fnv(h, c.name.data(), c.name.size());
-    h = Fnv(h, &c.height, sizeof(int));
-    h = Fnv(h, &c.width, sizeof(int));
-  }
-  for (const auto* s : {&info.qpos_stats, &info.action_stats}) {
-    h = FnvVec(h, s->p02);
-    h = FnvVec(h, s->p98);
-    h = FnvVec(h, s->mean);
-  }
-  h = Fnv(h, info.provenance_json.data(), info.provenance_json.size());
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 uint64_t Mix(uint64_t x) {
   x += 0x9E3779B97F4A7C15ULL;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
@@ -89,12 +54,12 @@ const std::vector<int64_t>* FindSplit(const dataset::DatasetInfo& info, const st
 
 }  // namespace
 
-Normalizer MakeNormalizer(const dataset::Stats& s, const std::string& guard) {
-  Normalizer n;
+model::Normalizer MakeNormalizer(const dataset::Stats& s, NormGuard guard) {
+  model::Normalizer n;
   for (size_t d = 0; d < s.p02.size(); ++d) {
     n.center.push_back(0.5f * (s.p02[d] + s.p98[d]));
     float r = s.p98[d] - s.p02[d];
-    if (guard == "authors") {
+    if (guard == NormGuard::kAuthors) {
       r = std::max(r, 1e-8f);
     } else if (r < 1e-4f) {
       r = 1.0f;
@@ -153,7 +118,7 @@ DataSource OpenData(const TrainConfig& c) {
   src.qpos_norm = MakeNormalizer(info.qpos_stats, c.norm_guard);
   src.action_norm = MakeNormalizer(info.action_stats, c.norm_guard);
   src.shape = {int(c.cameras.size()), c.image_size, info.qpos_dim, info.action_dim, info.chunk};
-  src.fingerprint = Fingerprint(info);
+  src.fingerprint = dataset::Fingerprint(info);
   return src;
 }
 
@@ -173,7 +138,7 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
   augment::AugmentOptions ao;
   ao.seed = Mix(c.seed ^ 0xA5A5A5A5ULL);
   ao.clip = c.augment_clip;
-  ao.share = augment::ParseShareMode(c.augment_share);
+  ao.share = c.augment_share;
   dataset::Window w;
   std::vector<std::vector<uint8_t>> resized(2 * v);
   std::vector<float> aug_tmp(augment ? size_t(v) * 2 * img : 0);

@@ -17,11 +17,8 @@
 
 namespace d3p::train::internal {
 
-// Per-dimension normaliser x_n = (x - center) / range, from the dataset's p02/p98.
-struct Normalizer {
-  std::vector<float> center, range;  // [D]
-};
-Normalizer MakeNormalizer(const dataset::Stats& s, const std::string& guard);
+// The per-dimension normaliser from the dataset's p02/p98 (range guarded per `guard`).
+model::Normalizer MakeNormalizer(const dataset::Stats& s, NormGuard guard);
 
 // One batch on the host. B may be smaller than batch_size for the last batch of an epoch.
 struct HostBatch {
@@ -49,9 +46,9 @@ struct BatchShape {
 struct DataSource {
   std::unique_ptr<dataset::Reader> train, val;  // val null when there is no val split
   std::vector<int> camera_index;                // config camera -> dataset camera
-  Normalizer qpos_norm, action_norm;
+  model::Normalizer qpos_norm, action_norm;
   BatchShape shape;
-  std::string fingerprint;  // hash of the dataset description (frames, episodes, stats, meta)
+  std::string fingerprint;  // dataset::Fingerprint of the file
 };
 DataSource OpenData(const TrainConfig& c);
 

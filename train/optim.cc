@@ -11,7 +11,7 @@
 #include <sstream>
 #include <type_traits>
 
-#include "train/model.h"
+#include "train/state.h"
 
 namespace d3p::train::internal {
 namespace {

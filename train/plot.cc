@@ -1,11 +1,10 @@
 // OUT/log.jsonl reader and the PNG of the training curves (no torch).
-#include <algorithm>
-#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <utility>
 
-#include "augment/augment.h"
+#include "base/base.h"
 #include "train/train.h"
 
 namespace d3p::train {
@@ -34,59 +33,32 @@ std::vector<LogRow> ReadLog(const std::string& path) {
   return rows;
 }
 
-// Colours of the keys, in order: blue, orange, green, red, purple, brown, ...
+// One curve per key on a log-scale loss axis over the step; colours follow the key order
+// (base::kPalette), so a key keeps its colour whether or not the others were logged. Keys never
+// logged get no curve and no legend entry; sparse curves (val_loss) also get dots.
 void PlotCurves(const std::vector<LogRow>& rows, const std::vector<std::string>& keys,
                 const std::string& path) {
-  const int w = 800, h = 450, l = 50, r = 20, t = 20, b = 40;
-  augment::RgbImage img;
-  img.width = w;
-  img.height = h;
-  img.pixels.assign(size_t(w) * h * 3, 255);
-  auto put = [&](int x, int y, const uint8_t* c) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    std::copy(c, c + 3, &img.pixels[(size_t(y) * w + x) * 3]);
-  };
-  double lo = 1e300, hi = -1e300;
-  int64_t max_step = 1;
-  for (const auto& row : rows)
-    for (const auto& k : keys)
-      if (auto it = row.values.find(k); it != row.values.end() && it->second > 0 &&
-                                        std::isfinite(it->second)) {
-        lo = std::min(lo, std::log10(it->second));
-        hi = std::max(hi, std::log10(it->second));
-        max_step = std::max(max_step, row.step);
+  base::Axes axes;
+  axes.title = "training curves";
+  axes.x_label = "step";
+  axes.y_label = "loss";
+  axes.log_y = true;
+  axes.x_min = 0;
+  for (size_t k = 0; k < keys.size(); ++k) {
+    base::Series s;
+    s.name = keys[k];
+    s.rgb = base::kPalette[k % 6];
+    s.line_px = 2;
+    for (const LogRow& row : rows)
+      if (auto it = row.values.find(keys[k]); it != row.values.end()) {
+        s.xs.push_back(static_cast<double>(row.step));
+        s.ys.push_back(it->second);
       }
-  if (lo > hi) lo = -1, hi = 0;
-  lo = std::floor(lo), hi = std::max(lo + 1, std::ceil(hi));
-  const uint8_t grid[3] = {220, 220, 220}, axis[3] = {0, 0, 0};
-  for (double d = lo; d <= hi; d += 1) {
-    int y = t + int((hi - d) / (hi - lo) * (h - t - b));
-    for (int x = l; x < w - r; ++x) put(x, y, grid);
+    if (s.xs.empty()) continue;
+    if (s.xs.size() <= 40) s.dot_px = 2;
+    axes.series.push_back(std::move(s));
   }
-  for (int x = l; x < w - r; ++x) put(x, h - b, axis);
-  for (int y = t; y <= h - b; ++y) put(l, y, axis);
-  static const uint8_t colors[][3] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},
-                                      {214, 39, 40},  {148, 103, 189}, {140, 86, 75}};
-  for (size_t ki = 0; ki < keys.size(); ++ki) {
-    const uint8_t* c = colors[ki % 6];
-    int px = -1, py = -1;
-    for (const auto& row : rows) {
-      auto it = row.values.find(keys[ki]);
-      if (it == row.values.end() || !(it->second > 0) || !std::isfinite(it->second)) continue;
-      int x = l + int(double(row.step) / max_step * (w - l - r - 1));
-      int y = t + int((hi - std::log10(it->second)) / (hi - lo) * (h - t - b));
-      if (px >= 0) {
-        const int n = std::max(std::abs(x - px), std::abs(y - py)) + 1;
-        for (int i = 0; i <= n; ++i)
-          for (int dy = 0; dy < 2; ++dy)
-            put(px + (x - px) * i / n, py + (y - py) * i / n + dy, c);
-      }
-      px = x, py = y;
-    }
-    for (int y = 0; y < 8; ++y)  // legend swatch, in key order, top right
-      for (int x = 0; x < 16; ++x) put(w - r - 20 - 22 * int(keys.size() - 1 - ki) + x, t + 4 + y, c);
-  }
-  augment::WritePng(path, img);
+  base::WritePng(path, base::RenderPlot({axes}));
 }
 
 }  // namespace d3p::train

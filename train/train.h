@@ -4,66 +4,43 @@
 // Input: a TrainConfig (a preset YAML from configs/ plus overrides) and a dataset file read with
 // dataset::Reader. Output: a run folder OUT/ with checkpoint.pt (model, EMA, optimizer, sampler
 // and RNG state, config, dataset fingerprint), config.yaml, log.jsonl and curves.png.
-// Depends on: dataset, augment, LibTorch and yaml-cpp, all PRIVATE; this header includes only the
-// standard library, so tools/ and export/ users compile without torch. The torch model types
-// live in train/model.h (namespace d3p::train::internal) for export/.
+// Depends on: model (the networks and losses), dataset, augment, base, LibTorch and yaml-cpp;
+// this header includes only the standard library and d3p public headers without torch, so
+// tools/ users compile without torch.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "augment/augment.h"
+#include "model/config.h"
+
 namespace d3p::train {
 
-// Everything a run is, immutable once training starts. Each field is one YAML key of the same
-// name; see configs/*.yaml and docs/train.md for what they mean.
-struct TrainConfig {
-  // --- data ---
-  std::string data;                                   // dataset .h5
-  std::vector<std::string> cameras = {"front", "wrist"};  // views, in this order
-  int image_size = 128;                               // model input side, px (loader resizes)
-  int qpos_dim = 0;                                   // expected Dq (0 = take the dataset's)
-  int action_dim = 0;                                 // expected Da (0 = take the dataset's)
-  std::string train_split = "train";                  // split names (missing = all episodes)
-  std::string val_split = "val";                      // missing = no validation
-  std::string norm_guard = "unit";  // p98-p02 < 1e-4: "unit" uses range 1, "authors" uses 1e-8
-  bool augment = true;              // T_r on the DKO branch (false: L_fea on clean images)
-  std::string augment_share = "per_sample";  // per_sample | per_batch (authors) | per_view
-  bool augment_clip = true;                  // clamp T_r output to [0, 1] (authors: false)
-  // --- model ---
-  int resnet_width = 64;         // channels of ResNet-18 layer1 (64 = torchvision)
-  int gn_group_channels = 16;    // GroupNorm groups = channels / this (>= 1)
-  int keypoints = 32;            // spatial-softmax keypoints per view
-  int feature_dim = 64;          // f_v per view (z = concat over views)
-  int fused_dim = 64;            // f_f (fusion output)
-  int latent_hidden = 128;       // residual MLP width of the latent policy L_psi
-  int latent_blocks = 2;         // residual blocks of L_psi
-  int latent_dim = 64;           // f_u
-  bool unused_heads = false;     // build the authors' two unused heads (checkpoint parity)
-  std::vector<int> down_dims = {512, 1024, 2048};  // ConditionalUnet1D
-  int kernel_size = 5;
-  int n_groups = 8;
-  int time_embed_dim = 128;
-  int diffusion_steps = 30;      // K, squaredcos_cap_v2, epsilon prediction, clipped x0
-  // --- system (paper tables) ---
-  // dual: the switch picks f_u (visual branch) or f_f (fused) -- D3P; fused: f_f only (DP*);
-  // visual: the visual condition only (DP-). One UNet is shared by both branches.
-  std::string branches = "dual";           // dual | fused | visual
-  std::string fused_condition = "attention";  // attention (2-token gate) | concat ([z, q])
-  std::string visual_condition = "latent";    // latent (f_u = L_psi(z)) | features (z)
-  std::string switch_mode = "bernoulli";      // bernoulli | both (0.5/0.5 of both branches)
-  std::string switch_per = "sample";          // sample | batch (the authors' code)
-  double switch_prob = 0.6;                   // P(I_S = 1) = P(visual branch)
-  bool dko = true;                            // the DKO constraint (Eq. 8)
-  bool koopman_trainable = true;              // false = the authors' code (K, V frozen at init)
-  double mu = 0.3;                            // Eq. 8
-  double dko_weight = 1.0;                    // weight of L_dko in the total
-  double reg_lambda = 1e-4;                   // lambda (||K||^2 + ||V||^2)
-  double ddpm_weight_now = 0.5;               // L_ddpm(t)
-  double ddpm_weight_ahead = 0.5;             // L_ddpm(t+h)
-  double recon_weight = 0.0;                  // > 0: image-reconstruction loss (ablation)
+// p98 - p02 < 1e-4 in a dimension: unit uses range 1, authors uses 1e-8 (their code).
+enum class NormGuard { kUnit, kAuthors };
+const char* Name(NormGuard v);                      // "unit" | "authors"
+NormGuard ParseNormGuard(const std::string& name);  // throws std::invalid_argument
+using model::Device;  // where the model runs: cpu | cuda (model/config.h)
+
+// Everything a run is, immutable once training starts: the model's description
+// (model::ModelConfig: input, networks, system, loss weights) plus data, optimisation and run
+// keys. Each field is one YAML key of the same name; see configs/*.yaml and docs/train.md.
+struct TrainConfig : model::ModelConfig {
+  // --- data (cameras and image_size are in ModelConfig) ---
+  std::string data;                   // dataset .h5
+  int qpos_dim = 0;                   // expected Dq (0 = take the dataset's)
+  int action_dim = 0;                 // expected Da (0 = take the dataset's)
+  std::string train_split = "train";  // split names (missing = all episodes)
+  std::string val_split = "val";      // missing = no validation
+  NormGuard norm_guard = NormGuard::kUnit;
+  bool augment = true;                // T_r on the DKO branch (false: L_fea on clean images)
+  augment::ShareMode augment_share = augment::ShareMode::kPerSample;  // per_batch = authors
+  bool augment_clip = true;           // clamp T_r output to [0, 1] (authors: false)
   // --- optimization ---
   int64_t steps = 1000;
   int batch_size = 8;
@@ -76,7 +53,7 @@ struct TrainConfig {
   uint64_t seed = 42;
   // --- run ---
   std::string out = "runs/d3p";
-  std::string device = "cpu";    // cpu | cuda
+  Device device = Device::kCpu;  // cuda needs a CUDA LibTorch
   int threads = 0;               // torch intra-op threads (0 = hardware)
   int workers = 2;               // loader threads
   int prefetch = 4;              // batches prefetched
@@ -103,21 +80,9 @@ void ValidateConfig(const TrainConfig& config);
 // The config as YAML (every key), as written to OUT/config.yaml and into checkpoints.
 std::string ConfigToYaml(const TrainConfig& config);
 
-// The diffusion noise schedule (diffusers DDPMScheduler, squaredcos_cap_v2), closed form.
-struct NoiseSchedule {
-  std::vector<double> betas;           // [K]
-  std::vector<double> alphas_cumprod;  // [K]
-};
-NoiseSchedule MakeNoiseSchedule(int steps);
-
-// Parameter counts of the model a config builds, by part (no data needed).
-struct ParameterCount {
-  int64_t total = 0;
-  int64_t trainable = 0;   // excluding frozen K/V and the unused heads
-  std::vector<std::pair<std::string, int64_t>> parts;  // encoder, fuse, dko.K, ..., unet
-};
-// Builds the model on CPU (dims from the config; qpos/action dims default to 8 when 0).
-ParameterCount CountParameters(const TrainConfig& config);
+// Parameter counts of the model a config builds, by part (no data needed). Builds the model on
+// CPU (dims from the config; qpos/action dims default to 8 when 0).
+model::ParameterCount CountParameters(const TrainConfig& config);
 
 // One line of OUT/log.jsonl.
 struct LogRow {
@@ -128,11 +93,15 @@ struct LogRow {
 struct TrainCallbacks {
   std::function<void(int64_t step, int64_t total)> progress;
   std::function<void(const std::string& line)> message;  // one-line notices (checkpoint, val)
+  // Set (by the caller's SIGINT/SIGTERM handler, say) to stop after the current step with a
+  // checkpoint; a data-parallel run stops on every rank when any rank's flag is set. The
+  // library installs no signal handler itself (tools/train.cc does).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct TrainResult {
   int64_t steps_done = 0;
-  bool interrupted = false;        // stopped by SIGINT/SIGTERM after saving a checkpoint
+  bool interrupted = false;        // stopped by callbacks.stop after saving a checkpoint
   double final_loss = 0;           // training loss of the last step
   double first_loss = 0;           // of the first step of this invocation
   double val_loss = -1;            // last EMA validation loss (-1 = none)
@@ -190,16 +159,61 @@ struct ParallelOptions {
 TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& callbacks,
                   const ParallelOptions& parallel);
 
-// One timed step of BenchStepsParallel.
-struct ParallelStepTime {
-  double step_s = 0;       // whole optimizer step (forward, backward, allreduce, AdamW, EMA)
-  double allreduce_s = 0;  // of which the gradient allreduce
+// ---- benchmarks (`d3p bench train`; train/bench.cc) ----
+
+// Optimizer steps/s of presets (model + losses + AdamW + EMA on random batches of the preset's
+// shapes, no disk) beside the same model in PyTorch (bench/peers/train_peer.py) in the same
+// run; optionally the data-wait share of a real training run; optionally data-parallel scaling.
+struct BenchOptions {
+  std::vector<std::string> presets = {"tiny", "paper"};  // configs/NAME.yaml
+  int batch_size = 8;           // per rank
+  int steps = 3;                // timed steps per side (median)
+  int warmup = 1;               // untimed steps first
+  int threads = 0;              // torch threads on both sides (0 = all cores; --world: cores/N)
+  model::Device device = model::Device::kCpu;
+  std::string python = "/usr/bin/python3";  // the PyTorch peer's interpreter; "" = no peer
+  std::string data;             // dataset for the data-wait run of the tiny preset ("" = none)
+  int64_t data_steps = 40;
+  // world > 0: instead of the above, time presets[0] as 1 and as `world` local processes
+  // (TCPStore + Gloo on 127.0.0.1), `repeats` alternating rounds. Each rank is the command
+  // `rank_command` (this binary's `d3p bench train --rank-worker`), which gets its options in
+  // the environment (D3P_BENCH_TRAIN_RANK, JSON) beside RANK/WORLD_SIZE/MASTER_*, and calls
+  // BenchRank().
+  int world = 0;
+  int repeats = 2;
+  double dist_timeout_s = 60;
+  std::vector<std::string> rank_command;
+  // Called with one line per finished measurement (for a live report).
+  std::function<void(const std::string& line)> progress;
 };
-// BenchSteps as one rank of `parallel` (random batches of batch_size per rank, gradients
-// averaged by the bucketed allreduce of Train).
-std::vector<ParallelStepTime> BenchStepsParallel(const TrainConfig& config, int qpos_dim,
-                                                 int action_dim, int warmup, int steps,
-                                                 const ParallelOptions& parallel);
+struct BenchPresetRow {
+  std::string preset;
+  int64_t parameters = 0;
+  double d3p_step_s = 0;      // median
+  double pytorch_step_s = 0;  // median; 0 = no peer
+  std::string pytorch_version;
+};
+struct BenchWorldRow {
+  int world = 1, threads_per_rank = 1, global_batch = 0;
+  double step_s_median = 0, samples_per_s = 0, allreduce_s_median = 0;
+  double allreduce_share = 0;  // of all timed step time
+  int64_t timed_steps = 0;
+  double throughput_vs_1 = 0, scaling_efficiency = 0;
+};
+struct BenchResult {
+  std::vector<BenchPresetRow> presets;  // world == 0
+  std::vector<BenchWorldRow> worlds;    // world > 0: 1 then N
+  double data_wait_share = -1;          // with data: share of step time waiting for batches
+  double data_run_steps_per_s = 0;
+};
+// Throws std::invalid_argument for an unknown preset or bad counts, std::runtime_error naming
+// the peer or the rank when one fails.
+BenchResult Bench(const BenchOptions& options);
+// The `d3p bench train --json` document of a result.
+std::string BenchJson(const BenchOptions& options, const BenchResult& result);
+// One rank of a BenchOptions::world run, with its options from the environment: the rank's
+// step times as the JSON Bench reads (printed by rank 0's process; "" on other ranks).
+std::string BenchRank();
 
 // Measures optimizer steps/s of the config's model on random batches of its shapes (no disk):
 // `warmup` untimed steps then `steps` timed ones; returns the per-step seconds.

@@ -51,7 +51,7 @@ std::string ErrorOf(F&& f) {
 TEST(Bundle, DescribesTheRun) {
   const std::string fx = testing::Fixture();
   const BundleInfo b = ReadBundleInfo(fx + "/bundle");
-  const auto run = train::internal::LoadRun(fx + "/run");
+  const auto run = internal::LoadRun(fx + "/run");
   EXPECT_EQ(b.format_version, kBundleFormatVersion);
   EXPECT_EQ(b.system, "dual");
   EXPECT_EQ(b.cameras, (std::vector<std::string>{"front", "wrist"}));
@@ -84,9 +84,9 @@ TEST(Bundle, WeightsAreTheEmaWeightsForAnIndependentReader) {
       "  if k == '__metadata__': continue\n"
       "  s, e = v['data_offsets']; a = np.frombuffer(b[base+s:base+e], '<f4').reshape(v['shape'])\n"
       "  print(k, list(a.shape), repr(float(a.astype(np.float64).sum())))\n\"");
-  auto run = train::internal::LoadRun(fx + "/run");
+  auto run = internal::LoadRun(fx + "/run");
   std::map<std::string, torch::Tensor> ema;
-  for (auto& [n, t] : train::internal::NamedTensors(*run.ema)) ema[n] = t;
+  for (auto& [n, t] : model::NamedTensors(*run.ema)) ema[n] = t;
   std::istringstream lines(out);
   std::string name, shape_text, line;
   size_t seen = 0;
@@ -109,7 +109,7 @@ TEST(Bundle, WeightsAreTheEmaWeightsForAnIndependentReader) {
 
 TEST(Bundle, LoadedModelPredictsAsTheRun) {
   const std::string fx = testing::Fixture();
-  auto run = train::internal::LoadRun(fx + "/run");
+  auto run = internal::LoadRun(fx + "/run");
   auto lb = internal::LoadBundle(fx + "/bundle", torch::kCPU);
   torch::NoGradGuard ng;
   torch::manual_seed(3);

@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   auto z = b.model->EncodeImages(images);
   nlohmann::json enc = {{"inputs", {Save(dir, "images", images), Save(dir, "qpos", qpos)}},
                         {"outputs", {Save(dir, "z", z)}}};
-  if (b.config.branches != "visual") enc["outputs"].push_back(Save(dir, "f_f", b.model->Fuse(z, qn)));
+  if (b.config.branches != d3p::model::Branches::kVisual) enc["outputs"].push_back(Save(dir, "f_f", b.model->Fuse(z, qn)));
   if (!b.model->latent_policy.is_empty())
     enc["outputs"].push_back(Save(dir, "f_u", b.model->Latent(z)));
   auto x = torch::randn({4, b.info.chunk, b.info.action_dim});

@@ -33,23 +33,23 @@ double MaxAbs(const std::vector<float>& a, const std::vector<float>& b) {
 }
 
 TEST(Sampler, TimestepsFollowDiffusersLeadingSpacing) {
-  EXPECT_EQ(SamplingTimesteps(30, 10), (std::vector<int>{27, 24, 21, 18, 15, 12, 9, 6, 3, 0}));
+  EXPECT_EQ(model::SamplingTimesteps(30, 10), (std::vector<int>{27, 24, 21, 18, 15, 12, 9, 6, 3, 0}));
   std::vector<int> all;
   for (int t = 29; t >= 0; --t) all.push_back(t);
-  EXPECT_EQ(SamplingTimesteps(30, 30), all);
-  EXPECT_EQ(SamplingTimesteps(30, 4), (std::vector<int>{21, 14, 7, 0}));
-  EXPECT_THROW(SamplingTimesteps(30, 31), std::invalid_argument);
-  EXPECT_THROW(SamplingTimesteps(30, 0), std::invalid_argument);
+  EXPECT_EQ(model::SamplingTimesteps(30, 30), all);
+  EXPECT_EQ(model::SamplingTimesteps(30, 4), (std::vector<int>{21, 14, 7, 0}));
+  EXPECT_THROW(model::SamplingTimesteps(30, 31), std::invalid_argument);
+  EXPECT_THROW(model::SamplingTimesteps(30, 0), std::invalid_argument);
 }
 
 // One step from t to prev_t written out in doubles from diffusers' DDPMScheduler.step.
 TEST(Sampler, StepMatchesDiffusersFormulas) {
-  const auto s = train::MakeNoiseSchedule(30);
+  const auto s = model::MakeNoiseSchedule(30);
   torch::manual_seed(1);
   auto x = torch::randn({2, 16, 8}) * 1.5, eps = torch::randn({2, 16, 8}),
        z = torch::randn({2, 16, 8});
   for (auto [t, prev] : std::vector<std::pair<int, int>>{{29, 28}, {27, 24}, {3, 0}, {2, -1}, {0, -3}}) {
-    auto y = DdpmStep(x, eps, t, prev, s, z);
+    auto y = model::DdpmStep(x, eps, t, prev, s, z);
     const double ab = s.alphas_cumprod[t], abp = prev >= 0 ? s.alphas_cumprod[prev] : 1.0;
     const double cur_beta = 1 - ab / abp;
     for (int64_t i = 0; i < x.numel(); i += 37) {
@@ -63,19 +63,15 @@ TEST(Sampler, StepMatchesDiffusersFormulas) {
                 z.view(-1)[i].item<double>();
       EXPECT_NEAR(y.view(-1)[i].item<double>(), want, 1e-5) << "t " << t << " i " << i;
     }
-    if (prev == t - 1) {  // the trainer's own reverse step (30-step schedule) agrees
-      auto r = train::internal::ReverseStep(x, eps, t, s, z);
-      EXPECT_LT((r - y).abs().max().item<double>(), 1e-5);
-    }
   }
 }
 
 TEST(Sampler, BatchedEqualsSequentialForTheSameDraws) {
   auto lb = LoadBundle(Get().bundle, torch::kCPU);
   torch::InferenceMode im;
-  const auto s = train::MakeNoiseSchedule(30);
+  const auto s = model::MakeNoiseSchedule(30);
   auto gen = at::make_generator<at::CPUGeneratorImpl>(5);
-  const auto ts = SamplingTimesteps(30, 10);
+  const auto ts = model::SamplingTimesteps(30, 10);
   QueryDraws d = MakeQueryDraws(gen, 2, int(ts.size()), 16, 8, 10, 30);
   auto cond = torch::randn({2, lb.model->cond_dim}, gen);
   auto a = SampleBatched(lb.model, cond, d, ts, s);
@@ -196,8 +192,8 @@ TEST(Policy, SingleBranchModesAndRpAggr) {
   const Observation obs = testing::ObservationAt(Get().reader, 0);
   for (const char* mode : {"visual", "fused"}) {
     PolicyOptions o;
-    o.branches = mode;
-    o.aggregation = "newest";
+    o.branches = ParseBranchChoice(mode);
+    o.aggregation = Aggregation::kNewest;
     Policy p(Get().bundle, o);
     for (int q = 0; q < 3; ++q) {
       const ActResult r = p.Act(obs);
@@ -209,7 +205,7 @@ TEST(Policy, SingleBranchModesAndRpAggr) {
     }
   }
   PolicyOptions o;
-  o.aggregation = "lowest_loss";
+  o.aggregation = Aggregation::kLowestLoss;
   Policy p(Get().bundle, o);
   for (int q = 0; q < 3; ++q) {
     const ActResult r = p.Act(testing::ObservationAt(Get().reader, 4 * q));
@@ -217,10 +213,11 @@ TEST(Policy, SingleBranchModesAndRpAggr) {
     EXPECT_EQ(r.branch, std::vector<int>(16, best));
     EXPECT_EQ(r.index[15], 15);
   }
-  o.aggregation = "newest";
+  o.aggregation = Aggregation::kNewest;
   EXPECT_THROW(Policy(Get().bundle, o), std::invalid_argument);
-  o.aggregation = "average";
-  EXPECT_THROW(Policy(Get().bundle, o), std::invalid_argument);
+  EXPECT_THROW(ParseAggregation("average"), std::invalid_argument);
+  EXPECT_THROW(ParseBranchChoice("triple"), std::invalid_argument);
+  EXPECT_EQ(ParseAggregation(Name(Aggregation::kLowestLoss)), Aggregation::kLowestLoss);
 }
 
 TEST(Policy, FewerSamplingStepsAndSequentialPasses) {

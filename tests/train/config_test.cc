@@ -24,7 +24,7 @@ TEST(Config, PresetsLoadAndValidate) {
   }
   TrainConfig a = LoadPreset("authors");
   EXPECT_FALSE(a.koopman_trainable);
-  EXPECT_EQ(a.switch_per, "batch");
+  EXPECT_EQ(a.switch_per, model::SwitchPer::kBatch);
   EXPECT_EQ(a.reg_lambda, 0.0);
   EXPECT_EQ(a.down_dims, (std::vector<int>{512, 1024, 2048}));  // inherited from paper
   TrainConfig p = LoadPreset("paper");

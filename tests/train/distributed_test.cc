@@ -18,7 +18,8 @@
 #include <thread>
 
 #include "tests/train/test_util.h"
-#include "train/model.h"
+#include "model/model.h"
+#include "train/loader.h"
 #include "train/train.h"
 
 namespace d3p::train {
@@ -244,18 +245,22 @@ void ExpectSameRun(const std::string& a, const std::string& b) {
     }
   }
   EXPECT_GT(vals, 0);  // the EMA validation ran and agrees too
-  using internal::BuildPolicy;
-  auto ra = internal::LoadRun(a), rb = internal::LoadRun(b);
-  EXPECT_EQ(ra.state.step, rb.state.step);
-  EXPECT_EQ(ra.state.sample_cursor, rb.state.sample_cursor);
-  // Model and EMA weights (LoadRun gives the EMA; read the model too).
+  using model::BuildPolicy;
+  const model::RunState ra = model::ReadCheckpointState(a + "/checkpoint.pt"),
+                        rb = model::ReadCheckpointState(b + "/checkpoint.pt");
+  EXPECT_EQ(ra.step, rb.step);
+  EXPECT_EQ(ra.sample_cursor, rb.sample_cursor);
+  TrainConfig ca, cb;
+  ApplyYaml(ra.config_yaml, "a", &ca);
+  ApplyYaml(rb.config_yaml, "b", &cb);
+  // Model and EMA weights.
   for (const char* part : {"model", "ema"}) {
-    internal::Policy pa = BuildPolicy(ra.config, ra.state.qpos_dim, ra.state.action_dim, 0);
-    internal::Policy pb = BuildPolicy(rb.config, rb.state.qpos_dim, rb.state.action_dim, 0);
-    internal::Policy ea = BuildPolicy(ra.config, ra.state.qpos_dim, ra.state.action_dim, 0);
-    internal::Policy eb = BuildPolicy(rb.config, rb.state.qpos_dim, rb.state.action_dim, 0);
-    internal::LoadCheckpoint(a + "/checkpoint.pt", pa, ea, nullptr);
-    internal::LoadCheckpoint(b + "/checkpoint.pt", pb, eb, nullptr);
+    model::Policy pa = BuildPolicy(ca, ra.qpos_dim, ra.action_dim, 0);
+    model::Policy pb = BuildPolicy(cb, rb.qpos_dim, rb.action_dim, 0);
+    model::Policy ea = BuildPolicy(ca, ra.qpos_dim, ra.action_dim, 0);
+    model::Policy eb = BuildPolicy(cb, rb.qpos_dim, rb.action_dim, 0);
+    model::LoadCheckpoint(a + "/checkpoint.pt", pa, ea, nullptr);
+    model::LoadCheckpoint(b + "/checkpoint.pt", pb, eb, nullptr);
     auto xa = std::string(part) == "model" ? pa->parameters() : ea->parameters();
     auto xb = std::string(part) == "model" ? pb->parameters() : eb->parameters();
     ASSERT_EQ(xa.size(), xb.size());

@@ -5,10 +5,13 @@
 
 #include <sstream>
 
-#include "train/model.h"
+#include "model/model.h"
+#include "train/state.h"
 
 namespace d3p::train::internal {
 namespace {
+
+using namespace ::d3p::model;
 
 std::vector<torch::Tensor> MakeParams(torch::Dtype dtype = torch::kFloat) {
   torch::manual_seed(3);

@@ -7,10 +7,13 @@
 #include <fstream>
 
 #include "tests/train/test_util.h"
-#include "train/model.h"
+#include "model/model.h"
+#include "train/state.h"
 
 namespace d3p::train::internal {
 namespace {
+
+using namespace ::d3p::model;
 
 void Dump(const std::string& dir, const std::string& preset) {
   TrainConfig c = LoadPreset(preset);

@@ -1,7 +1,7 @@
-// The trainer through its public API: overfitting, exact resume, SIGTERM, NaN stop, bad input.
+// The trainer through its public API: overfitting, exact resume, the stop flag, NaN stop, bad input.
 #include <gtest/gtest.h>
 
-#include <csignal>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 
@@ -91,13 +91,15 @@ TEST(Trainer, ResumeMatchesUninterruptedRun) {
   EXPECT_THROW(Train(part, true), std::invalid_argument);
 }
 
-TEST(Trainer, SigtermSavesACheckpoint) {
+TEST(Trainer, StopFlagSavesACheckpoint) {
   const std::string dir = testing::TempDir("sigterm");
   TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
   c.steps = 50;
+  std::atomic<bool> stop{false};
   TrainCallbacks cb;
-  cb.progress = [](int64_t done, int64_t) {
-    if (done == 3) std::raise(SIGTERM);
+  cb.stop = &stop;
+  cb.progress = [&stop](int64_t done, int64_t) {
+    if (done == 3) stop.store(true);  // as d3p train's SIGINT/SIGTERM handler does
   };
   TrainResult r = Train(c, false, cb);
   EXPECT_TRUE(r.interrupted);

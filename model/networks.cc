@@ -1,11 +1,11 @@
 // The D3P networks (reference §3): ResNet-18/GroupNorm trunks with spatial softmax, the
 // 2-token fusion, the DKO module with its residual-MLP latent policy, ConditionalUnet1D.
-#include "train/model.h"
+#include "model/model.h"
 
 #include <cmath>
 #include <stdexcept>
 
-namespace d3p::train::internal {
+namespace d3p::model {
 namespace {
 
 namespace nn = torch::nn;
@@ -89,7 +89,7 @@ torch::Tensor SpatialSoftmaxImpl::forward(torch::Tensor x) {
   return torch::cat({ex, ey}, 1).reshape({n, k * 2});
 }
 
-ViewEncoderImpl::ViewEncoderImpl(const TrainConfig& c) {
+ViewEncoderImpl::ViewEncoderImpl(const ModelConfig& c) {
   backbone = register_module("backbone", ResNetTrunk(c.resnet_width, c.gn_group_channels));
   const int s = c.image_size / 32;
   pool = register_module("pool", SpatialSoftmax(backbone->out_channels, s, s, c.keypoints));
@@ -139,7 +139,7 @@ torch::Tensor CondBlockImpl::forward(torch::Tensor x, torch::Tensor cond) {
   return h + (residual.is_empty() ? x : residual(x));
 }
 
-Unet1dImpl::Unet1dImpl(int input_dim, int cond_dim, const TrainConfig& c)
+Unet1dImpl::Unet1dImpl(int input_dim, int cond_dim, const ModelConfig& c)
     : time_dim(c.time_embed_dim) {
   t1 = register_module("t1", nn::Linear(time_dim, 4 * time_dim));
   t2 = register_module("t2", nn::Linear(4 * time_dim, time_dim));
@@ -198,7 +198,7 @@ torch::Tensor Unet1dImpl::forward(torch::Tensor x, torch::Tensor k, torch::Tenso
   return x.transpose(1, 2);
 }
 
-DecoderImpl::DecoderImpl(const TrainConfig& c) {
+DecoderImpl::DecoderImpl(const ModelConfig& c) {
   s0 = c.image_size / 16;
   c0 = 4 * c.resnet_width;
   fc = register_module("fc", nn::Linear(c.feature_dim, c0 * s0 * s0));
@@ -222,7 +222,7 @@ torch::Tensor DecoderImpl::forward(torch::Tensor f) {
   return x;
 }
 
-PolicyImpl::PolicyImpl(const TrainConfig& c, int dq, int da)
+PolicyImpl::PolicyImpl(const ModelConfig& c, int dq, int da)
     : config(c), qpos_dim(dq), action_dim(da) {
   const int views = static_cast<int>(c.cameras.size());
   z_dim = views * c.feature_dim;
@@ -237,10 +237,10 @@ PolicyImpl::PolicyImpl(const TrainConfig& c, int dq, int da)
       for (size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
     }
   }
-  const bool fused = c.branches != "visual";
-  const bool visual = c.branches != "fused";
-  const bool need_lp = c.dko || (visual && c.visual_condition == "latent");
-  if (fused && c.fused_condition == "attention") {
+  const bool fused = c.branches != Branches::kVisual;
+  const bool visual = c.branches != Branches::kFused;
+  const bool need_lp = c.dko || (visual && c.visual_condition == model::VisualCondition::kLatent);
+  if (fused && c.fused_condition == FusedCondition::kAttention) {
     fc_act = register_module("fc_act", nn::Linear(dq, c.fused_dim));
     fc_vis = register_module("fc_vis", nn::Linear(z_dim, c.fused_dim));
     attention_weight = register_module("attention_weight", nn::Linear(c.fused_dim, 1));
@@ -265,11 +265,11 @@ PolicyImpl::PolicyImpl(const TrainConfig& c, int dq, int da)
     for (auto& p : regress_header->parameters()) p.set_requires_grad(false);
     for (auto& p : action_header->parameters()) p.set_requires_grad(false);
   }
-  if (c.branches == "fused")
-    cond_dim = c.fused_condition == "concat" ? z_dim + dq : c.fused_dim;
+  if (c.branches == Branches::kFused)
+    cond_dim = c.fused_condition == FusedCondition::kConcat ? z_dim + dq : c.fused_dim;
   else
-    cond_dim = c.visual_condition == "latent" ? c.latent_dim : z_dim;
-  if (c.branches == "dual" && cond_dim != c.fused_dim)
+    cond_dim = c.visual_condition == model::VisualCondition::kLatent ? c.latent_dim : z_dim;
+  if (c.branches == Branches::kDual && cond_dim != c.fused_dim)
     throw std::invalid_argument("config key 'fused_dim': both branches share one UNet, so "
                                 "fused_dim must equal the visual condition width " +
                                 std::to_string(cond_dim));
@@ -286,7 +286,7 @@ torch::Tensor PolicyImpl::EncodeImages(const torch::Tensor& images) {
 }
 
 torch::Tensor PolicyImpl::Fuse(const torch::Tensor& z, const torch::Tensor& q) {
-  if (config.fused_condition == "concat") return torch::cat({z, q}, 1);
+  if (config.fused_condition == FusedCondition::kConcat) return torch::cat({z, q}, 1);
   auto f1 = fc_act(q), f2 = fc_vis(z);
   auto s = torch::softmax(torch::cat({attention_weight(f1), attention_weight(f2)}, 1), 1);
   return s.select(1, 0).unsqueeze(1) * f1 + s.select(1, 1).unsqueeze(1) * f2;
@@ -295,7 +295,7 @@ torch::Tensor PolicyImpl::Fuse(const torch::Tensor& z, const torch::Tensor& q) {
 torch::Tensor PolicyImpl::Latent(const torch::Tensor& z) { return latent_policy(z); }
 
 torch::Tensor PolicyImpl::VisualCondition(const torch::Tensor& z, const torch::Tensor& f_u) {
-  return config.visual_condition == "latent" ? f_u : z;
+  return config.visual_condition == model::VisualCondition::kLatent ? f_u : z;
 }
 
 torch::Tensor PolicyImpl::Denoise(const torch::Tensor& x, const torch::Tensor& k,
@@ -303,16 +303,9 @@ torch::Tensor PolicyImpl::Denoise(const torch::Tensor& x, const torch::Tensor& k
   return unet(x, k, cond);
 }
 
-Policy BuildPolicy(const TrainConfig& c, int dq, int da, uint64_t seed) {
+Policy BuildPolicy(const ModelConfig& c, int dq, int da, uint64_t seed) {
   torch::manual_seed(seed);
   return Policy(c, dq, da);
 }
 
-std::vector<std::pair<std::string, torch::Tensor>> NamedTensors(torch::nn::Module& m) {
-  std::vector<std::pair<std::string, torch::Tensor>> out;
-  for (const auto& p : m.named_parameters()) out.emplace_back(p.key(), p.value());
-  for (const auto& b : m.named_buffers()) out.emplace_back(b.key(), b.value());
-  return out;
-}
-
-}  // namespace d3p::train::internal
+}  // namespace d3p::model

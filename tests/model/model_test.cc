@@ -1,11 +1,15 @@
 // The model: parameter counts of the authors' shapes (reference §3.5), where gradients flow
 // (§4.4, §8.1), the reverse step, the draws.
-#include "train/model.h"
+#include "model/model.h"
+#include "train/train.h"
 
 #include <gtest/gtest.h>
 
-namespace d3p::train::internal {
+namespace d3p::model {
 namespace {
+
+using train::LoadPreset;
+using train::TrainConfig;
 
 int64_t Part(const ParameterCount& pc, const std::string& name) {
   for (const auto& [k, v] : pc.parts)
@@ -15,7 +19,7 @@ int64_t Part(const ParameterCount& pc, const std::string& name) {
 
 TEST(Model, AuthorsParameterCount) {
   // authors preset: with the two unused heads, as the authors' D3P class.
-  ParameterCount pc = CountParameters(LoadPreset("authors"));
+  ParameterCount pc = train::CountParameters(LoadPreset("authors"));
   EXPECT_EQ(pc.total, 272744009);
   EXPECT_EQ(Part(pc, "unet"), 249583752);
   EXPECT_EQ(Part(pc, "encoder_front") + Part(pc, "encoder_wrist"), 22394176);
@@ -28,14 +32,14 @@ TEST(Model, AuthorsParameterCount) {
   // What changes in the authors' training: everything but K, V and the unused heads.
   EXPECT_EQ(pc.trainable, 272077641);
   // paper preset: no unused heads, K and V trained.
-  ParameterCount paper = CountParameters(LoadPreset("paper"));
+  ParameterCount paper = train::CountParameters(LoadPreset("paper"));
   EXPECT_EQ(paper.total, 272744009 - 329088 - 312704);
   EXPECT_EQ(paper.trainable, paper.total);
 }
 
 TEST(Model, BaselineUnetCounts) {
-  EXPECT_EQ(Part(CountParameters(LoadPreset("dp_star")), "unet"), 251648136);   // cond 136
-  EXPECT_EQ(Part(CountParameters(LoadPreset("dp_minus")), "unet"), 251418760);  // cond 128
+  EXPECT_EQ(Part(train::CountParameters(LoadPreset("dp_star")), "unet"), 251648136);   // cond 136
+  EXPECT_EQ(Part(train::CountParameters(LoadPreset("dp_minus")), "unet"), 251418760);  // cond 128
 }
 
 struct Fixture {
@@ -107,11 +111,11 @@ TEST(Model, ViewsStartIdentical) {
   EXPECT_TRUE(torch::equal(p->unet->t1->weight, q->unet->t1->weight));  // seeded
 }
 
-TEST(Model, ReverseStepAtZeroIsClampedX0) {
+TEST(Model, DdpmStepAtZeroIsClampedX0) {
   auto s = MakeNoiseSchedule(30);
   torch::manual_seed(0);
   auto x = torch::randn({1, 16, 8}) * 3, eps = torch::randn({1, 16, 8});
-  auto out = ReverseStep(x, eps, 0, s, torch::randn({1, 16, 8}));
+  auto out = DdpmStep(x, eps, 0, -1, s, torch::randn({1, 16, 8}));
   const double ab = s.alphas_cumprod[0];
   auto x0 = ((x - std::sqrt(1 - ab) * eps) / std::sqrt(ab)).clamp(-1, 1);
   EXPECT_TRUE(torch::allclose(out, x0, 1e-5, 1e-6));
@@ -125,10 +129,10 @@ TEST(Model, DrawsAreSeededAndSwitchHasItsRate) {
   EXPECT_NEAR(a.select.mean().item<double>(), 0.6, 0.05);
   EXPECT_GE(a.k.min().item<int64_t>(), 0);
   EXPECT_LE(a.k.max().item<int64_t>(), 29);
-  c.switch_per = "batch";
+  c.switch_per = SwitchPer::kBatch;
   Draws p = MakeDraws(c, 4, 16, 8, 1, 4);
   EXPECT_EQ(p.select.slice(0, 0, 4).sum().item<double>(), 4 * p.select[0].item<double>());
 }
 
 }  // namespace
-}  // namespace d3p::train::internal
+}  // namespace d3p::model

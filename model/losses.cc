@@ -1,15 +1,12 @@
-// The D3P objective (reference §4.2-4.4), the seeded draws it needs, the reverse DDPM step,
-// and the tensor file used by peers and export.
+// The D3P objective (reference §4.2-4.4) and the seeded draws it needs.
 #include <ATen/CPUGeneratorImpl.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <stdexcept>
 
-#include "train/model.h"
+#include "model/model.h"
 
-namespace d3p::train::internal {
+namespace d3p::model {
 namespace {
 
 uint64_t Mix(uint64_t x) {  // splitmix64
@@ -30,15 +27,15 @@ torch::Tensor Mse(const torch::Tensor& a, const torch::Tensor& b) { return (a - 
 
 }  // namespace
 
-Draws MakeDraws(const TrainConfig& c, int batch, int chunk, int da, uint64_t seed,
+Draws MakeDraws(const ModelConfig& c, int batch, int chunk, int da, uint64_t seed,
                 uint64_t stream) {
   auto gen = at::make_generator<at::CPUGeneratorImpl>(Mix(seed ^ Mix(stream)));
-  const bool both = c.branches == "dual" && c.switch_mode == "both";
+  const bool both = c.branches == Branches::kDual && c.switch_mode == SwitchMode::kBoth;
   const int n = (both ? 4 : 2) * batch;
   Draws d;
   d.k = torch::randint(0, c.diffusion_steps, {n}, gen, torch::kLong);
   d.noise = torch::randn({n, chunk, da}, gen, torch::kFloat);
-  if (c.switch_per == "batch") {
+  if (c.switch_per == SwitchPer::kBatch) {
     auto s = (torch::rand({2}, gen) < c.switch_prob).to(torch::kFloat);  // one per half
     d.select = s.repeat_interleave(batch);
   } else {
@@ -49,7 +46,7 @@ Draws MakeDraws(const TrainConfig& c, int batch, int chunk, int da, uint64_t see
 
 Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws,
                      const torch::Tensor& alphas_cumprod) {
-  const TrainConfig& c = model->config;
+  const ModelConfig& c = model->config;
   const int64_t b = batch.images.size(0);
   const auto dev = batch.images.device();
   torch::Tensor clean = Halves(batch.images);  // [2B, V, 3, S, S]
@@ -64,11 +61,11 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
   Losses out;
   // --- L_ddpm on both halves, with the switch ---
   torch::Tensor cond, target = a, mask = keep;
-  if (c.branches == "fused") {
+  if (c.branches == Branches::kFused) {
     cond = model->Fuse(z, q);
-  } else if (c.branches == "visual") {
+  } else if (c.branches == Branches::kVisual) {
     cond = model->VisualCondition(z, f_u);
-  } else if (c.switch_mode == "both") {
+  } else if (c.switch_mode == SwitchMode::kBoth) {
     cond = torch::cat({model->VisualCondition(z, f_u), model->Fuse(z, q)});
     target = torch::cat({a, a});
     mask = torch::cat({keep, keep});
@@ -123,44 +120,4 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
   return out;
 }
 
-torch::Tensor ReverseStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t,
-                          const NoiseSchedule& s, const torch::Tensor& z) {
-  const double ab = s.alphas_cumprod[t], ab_prev = t > 0 ? s.alphas_cumprod[t - 1] : 1.0;
-  const double beta = s.betas[t], alpha = 1 - beta;
-  auto x0 = ((x - std::sqrt(1 - ab) * eps_hat) / std::sqrt(ab)).clamp(-1, 1);
-  auto mu = (std::sqrt(ab_prev) * beta / (1 - ab)) * x0 +
-            (std::sqrt(alpha) * (1 - ab_prev) / (1 - ab)) * x;
-  if (t == 0) return mu;
-  const double var = std::max(1e-20, (1 - ab_prev) / (1 - ab) * beta);
-  return mu + std::sqrt(var) * z;
-}
-
-void WriteTensorFile(const std::vector<std::pair<std::string, torch::Tensor>>& tensors,
-                     const std::string& path) {
-  nlohmann::json header = nlohmann::json::array();
-  int64_t offset = 0;
-  std::vector<torch::Tensor> data;
-  for (const auto& [name, t] : tensors) {
-    auto f = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
-    header.push_back({{"name", name}, {"shape", f.sizes().vec()}, {"offset", offset}});
-    offset += f.numel() * 4;
-    data.push_back(f);
-  }
-  const std::string h = header.dump();
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream o(tmp, std::ios::binary);
-    if (!o) throw std::runtime_error(tmp + ": cannot create tensor file");
-    const uint64_t n = h.size();
-    o.write("D3PT", 4);
-    o.write(reinterpret_cast<const char*>(&n), 8);
-    o.write(h.data(), static_cast<std::streamsize>(n));
-    for (const auto& f : data)
-      o.write(reinterpret_cast<const char*>(f.data_ptr<float>()), f.numel() * 4);
-    if (!o) throw std::runtime_error(tmp + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error(path + ": cannot rename " + tmp);
-}
-
-}  // namespace d3p::train::internal
+}  // namespace d3p::model

@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "train/train.h"
+#include "model/model.h"
 
-namespace d3p::train {
+namespace d3p::model {
 namespace {
 
 TEST(Schedule, MatchesReferenceTable) {
@@ -34,4 +34,4 @@ TEST(Schedule, ClosedForm) {
 }
 
 }  // namespace
-}  // namespace d3p::train
+}  // namespace d3p::model

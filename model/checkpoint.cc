@@ -1,14 +1,12 @@
-// Atomic run checkpoints and LoadRun.
-#include "train/model.h"
-
-#include <fcntl.h>
-#include <unistd.h>
-
+// Atomic run checkpoints (model/model.h) and parameter counts.
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-namespace d3p::train::internal {
+#include "base/base.h"
+#include "model/model.h"
+
+namespace d3p::model {
 namespace {
 
 nlohmann::json StateJson(const RunState& s) {
@@ -27,13 +25,6 @@ nlohmann::json StateJson(const RunState& s) {
           {"action_range", s.action_norm.range}};
 }
 
-void Fsync(const std::string& path) {
-  int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) throw std::runtime_error(path + ": cannot open to fsync");
-  ::fsync(fd);
-  ::close(fd);
-}
-
 }  // namespace
 
 void SaveCheckpoint(const std::string& path, Policy& model, Policy& ema,
@@ -46,12 +37,7 @@ void SaveCheckpoint(const std::string& path, Policy& model, Policy& ema,
   root.write("ema", e);
   root.write("optim", o);
   root.write("state", c10::IValue(StateJson(state).dump()));
-  const std::string tmp = path + ".partial";
-  root.save_to(tmp);
-  Fsync(tmp);
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path + ": cannot rename checkpoint: " + ec.message());
+  base::ReplaceAtomic(path, [&](const std::string& partial) { root.save_to(partial); });
 }
 
 RunState ReadCheckpointState(const std::string& path) {
@@ -97,19 +83,18 @@ void LoadCheckpoint(const std::string& path, Policy& model, Policy& ema,
   }
 }
 
-LoadedRun LoadRun(const std::string& path, torch::Device device) {
-  const std::string file =
-      std::filesystem::is_directory(path) ? path + "/checkpoint.pt" : path;
-  LoadedRun run;
-  run.state = ReadCheckpointState(file);
-  ApplyYaml(run.state.config_yaml, file + " (config)", &run.config);
-  run.ema = BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, run.config.seed);
-  Policy model = BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, 0);
-  model->to(device);
-  run.ema->to(device);
-  LoadCheckpoint(file, model, run.ema, nullptr);
-  run.ema->eval();
-  return run;
+ParameterCount CountParameters(torch::nn::Module& p) {
+  ParameterCount out;
+  for (const auto& child : p.named_children()) {
+    int64_t n = 0;
+    for (const auto& t : child.value()->parameters()) {
+      n += t.numel();
+      if (t.requires_grad()) out.trainable += t.numel();
+    }
+    out.parts.emplace_back(child.key(), n);
+    out.total += n;
+  }
+  return out;
 }
 
-}  // namespace d3p::train::internal
+}  // namespace d3p::model

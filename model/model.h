@@ -1,18 +1,23 @@
-// Internal: the D3P model in LibTorch (paper §III, reference §3), its losses (§4), run
-// checkpoints, and the pieces export/ calls: LoadRun (EMA policy + config + normalisers),
-// encode -> (z, f_f, f_u), one denoiser call, one reverse DDPM step.
+// d3p::model: the D3P networks in LibTorch (paper §III, reference §3): view encoders, DKO
+// (K, V), fusion, latent policy, ConditionalUnet1D; the diffusion schedule and its one reverse
+// step (diffusers' DDPMScheduler.step); the training objective (§4) and its seeded draws;
+// checkpoint and tensor-file I/O; parameter counting. train/ (the loop) and export/ (the
+// runtime) both sit on it.
+// Input/output: ModelConfig (model/config.h) and torch tensors. Depends on LibTorch, the
+// standard library and nlohmann_json (header-only) only: it builds on its own against any
+// LibTorch (Debian's CPU 1.13, or the CUDA LibTorch bundled with PyTorch 2.x).
 // Shapes: B batch, V views, S image side, Z = V * feature_dim, l chunk, Da action dims.
 #pragma once
 
 #include <torch/torch.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "train/loader.h"
-#include "train/train.h"
+#include "model/config.h"
 
-namespace d3p::train::internal {
+namespace d3p::model {
 
 // torchvision ResNet-18 trunk (no avgpool/fc) with every BatchNorm replaced by
 // GroupNorm(C / gn_group_channels, C). [N, 3, S, S] -> [N, 8w, S/32, S/32].
@@ -39,7 +44,7 @@ TORCH_MODULE(SpatialSoftmax);
 // One view: ImageNet normalisation, trunk, spatial softmax, Linear(2K -> feature_dim).
 // [N, 3, S, S] floats in [0, 1] -> [N, feature_dim].
 struct ViewEncoderImpl : torch::nn::Module {
-  ViewEncoderImpl(const TrainConfig& c);
+  ViewEncoderImpl(const ModelConfig& c);
   torch::Tensor forward(torch::Tensor x);
   ResNetTrunk backbone{nullptr};
   SpatialSoftmax pool{nullptr};
@@ -78,7 +83,7 @@ TORCH_MODULE(CondBlock);
 
 // Diffusion Policy's ConditionalUnet1D: (x [B, l, Da], k [B] int64, cond [B, C]) -> eps [B, l, Da].
 struct Unet1dImpl : torch::nn::Module {
-  Unet1dImpl(int input_dim, int cond_dim, const TrainConfig& c);
+  Unet1dImpl(int input_dim, int cond_dim, const ModelConfig& c);
   torch::Tensor forward(torch::Tensor x, torch::Tensor k, torch::Tensor cond);
   int time_dim;
   torch::nn::Linear t1{nullptr}, t2{nullptr};
@@ -93,7 +98,7 @@ TORCH_MODULE(Unet1d);
 
 // Image decoder of the reconstruction ablation: [N, feature_dim] -> [N, 3, S, S] in (0, 1).
 struct DecoderImpl : torch::nn::Module {
-  DecoderImpl(const TrainConfig& c);
+  DecoderImpl(const ModelConfig& c);
   torch::Tensor forward(torch::Tensor f);
   torch::nn::Linear fc{nullptr};
   std::vector<torch::nn::ConvTranspose2d> ups;
@@ -111,7 +116,7 @@ struct Encoded {
 
 // The whole policy. Which submodules exist depends on the config (system).
 struct PolicyImpl : torch::nn::Module {
-  PolicyImpl(const TrainConfig& c, int qpos_dim, int action_dim);
+  PolicyImpl(const ModelConfig& c, int qpos_dim, int action_dim);
   // images [N, V, 3, S, S] in [0, 1] -> per-view features concatenated, [N, Z].
   torch::Tensor EncodeImages(const torch::Tensor& images);
   // Fused condition from z and normalised qpos [N, Dq].
@@ -123,7 +128,7 @@ struct PolicyImpl : torch::nn::Module {
   // One denoiser call: eps_hat [B, l, Da].
   torch::Tensor Denoise(const torch::Tensor& x, const torch::Tensor& k, const torch::Tensor& cond);
 
-  TrainConfig config;
+  ModelConfig config;
   int qpos_dim, action_dim, z_dim, cond_dim;
   std::vector<ViewEncoder> encoders;
   torch::nn::Linear fc_act{nullptr}, fc_vis{nullptr}, attention_weight{nullptr};
@@ -135,7 +140,7 @@ struct PolicyImpl : torch::nn::Module {
 TORCH_MODULE(Policy);
 
 // Builds the model, seeding torch's CPU generator with `seed` first (same seed, same weights).
-Policy BuildPolicy(const TrainConfig& c, int qpos_dim, int action_dim, uint64_t seed);
+Policy BuildPolicy(const ModelConfig& c, int qpos_dim, int action_dim, uint64_t seed);
 
 // One training batch on the model's device, already normalised.
 struct TensorBatch {
@@ -153,7 +158,7 @@ struct Draws {
   torch::Tensor noise;   // [2B, l, Da] (or [4B, ...] with switch_mode both)
   torch::Tensor select;  // [2B] float 1 = visual branch (I_S)
 };
-Draws MakeDraws(const TrainConfig& c, int batch, int chunk, int action_dim, uint64_t seed,
+Draws MakeDraws(const ModelConfig& c, int batch, int chunk, int action_dim, uint64_t seed,
                 uint64_t stream);
 
 // Every loss term; `total` is the weighted sum that is minimised.
@@ -167,25 +172,22 @@ struct Losses {
 Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws,
                      const torch::Tensor& alphas_cumprod);
 
-// Reverse DDPM step at t (reference §4.1): x0 clamped to [-1, 1], fixed_small variance.
-torch::Tensor ReverseStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t,
-                          const NoiseSchedule& s, const torch::Tensor& z);
+// Timesteps of the reverse process with `steps` of K training steps: K-1, ..., 0 for steps = K;
+// else diffusers' "leading" spacing: t_i = i * (K / steps) for i = steps-1 .. 0. Throws
+// std::invalid_argument for steps outside [1, K].
+std::vector<int> SamplingTimesteps(int train_steps, int steps);
 
-// ---- optimizer (optim.cc) ----
-//
-// torch::optim::AdamW with the same options, state (AdamWParamState: step, exp_avg,
-// exp_avg_sq) and checkpoint format, whose step() updates each CPU float32 parameter in one
-// fused pass (p, grad and both moments read and written once, over the intra-op threads)
-// instead of LibTorch's ~8 passes with two temporaries. Same formula and float rounding
-// order; other devices, dtypes and amsgrad take LibTorch's AdamW::step. zero_grad() releases
-// the gradients (PyTorch's set_to_none=True, LibTorch 2.x's default) instead of zeroing them,
-// so backward writes fresh gradients rather than accumulating into zeroed ones.
-class FusedAdamW : public torch::optim::AdamW {
- public:
-  using torch::optim::AdamW::AdamW;
-  torch::Tensor step(LossClosure closure = nullptr) override;
-  void zero_grad();
-};
+// The one reverse step: diffusers DDPMScheduler.step (epsilon prediction, x0 clipped to
+// [-1, 1], fixed_small variance) from t to prev_t (< 0: alpha_prod_prev = 1). `noise`
+// [B, l, Da] is used only when t > 0.
+torch::Tensor DdpmStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int t, int prev_t,
+                       const NoiseSchedule& s, const torch::Tensor& noise);
+
+// The schedule's alphas_cumprod as a float32 tensor [K] on `device`.
+torch::Tensor AlphasCumprod(const NoiseSchedule& s, const torch::Device& device);
+
+// Parameter counts of `p` by top-level child (trainable = requires_grad).
+ParameterCount CountParameters(torch::nn::Module& p);
 
 // Every named parameter and buffer, in registration order.
 std::vector<std::pair<std::string, torch::Tensor>> NamedTensors(torch::nn::Module& m);
@@ -197,19 +199,7 @@ void WriteTensorFile(const std::vector<std::pair<std::string, torch::Tensor>>& t
 // ---- run checkpoints (checkpoint.cc) ----
 //
 // checkpoint.pt is one torch archive: sub-archives "model", "ema" and "optim" (AdamW state),
-// and the string IValue "state", a JSON object with step, ema_updates, config (YAML), dataset
-// fingerprint, qpos/action dims and normaliser (center, range). The learning rate, sampler and
-// every random draw are pure functions of (config.seed, step), so step is their whole state.
-struct RunState {
-  int64_t step = 0;          // optimizer steps done
-  int64_t ema_updates = 0;   // EMA calls done
-  int64_t sample_cursor = -1;  // samples drawn by the sampler (-1: older checkpoint, derive)
-  int world_size = 1;          // ranks of the run that wrote it (a resume may change it)
-  std::string config_yaml;
-  std::string fingerprint;
-  int qpos_dim = 0, action_dim = 0, chunk = 0;
-  Normalizer qpos_norm, action_norm;
-};
+// and the string IValue "state", the JSON of RunState (model/config.h).
 
 // Writes PATH.partial, fsyncs, renames over PATH.
 void SaveCheckpoint(const std::string& path, Policy& model, Policy& ema,
@@ -220,13 +210,4 @@ RunState ReadCheckpointState(const std::string& path);
 void LoadCheckpoint(const std::string& path, Policy& model, Policy& ema,
                     torch::optim::Optimizer* optim);
 
-// What export/ needs from a run: the EMA policy in eval mode, its config and normalisers.
-struct LoadedRun {
-  TrainConfig config;
-  RunState state;
-  Policy ema{nullptr};
-};
-// `path`: a run folder (uses RUN/checkpoint.pt) or a checkpoint file.
-LoadedRun LoadRun(const std::string& path, torch::Device device = torch::kCPU);
-
-}  // namespace d3p::train::internal
+}  // namespace d3p::model

@@ -1,0 +1,42 @@
+// Names of the ModelConfig enums, as written in YAML (no torch).
+#include <stdexcept>
+#include <string>
+
+#include "base/base.h"
+#include "model/config.h"
+
+namespace d3p::model {
+namespace {
+
+const base::EnumName<Branches> kBranches[] = {
+    {Branches::kDual, "dual"}, {Branches::kFused, "fused"}, {Branches::kVisual, "visual"}};
+const base::EnumName<FusedCondition> kFused[] = {
+    {FusedCondition::kAttention, "attention"}, {FusedCondition::kConcat, "concat"}};
+const base::EnumName<VisualCondition> kVisual[] = {
+    {VisualCondition::kLatent, "latent"}, {VisualCondition::kFeatures, "features"}};
+const base::EnumName<SwitchMode> kSwitchMode[] = {{SwitchMode::kBernoulli, "bernoulli"},
+                                                          {SwitchMode::kBoth, "both"}};
+const base::EnumName<SwitchPer> kSwitchPer[] = {{SwitchPer::kSample, "sample"},
+                                                        {SwitchPer::kBatch, "batch"}};
+const base::EnumName<Device> kDevice[] = {{Device::kCpu, "cpu"}, {Device::kCuda, "cuda"}};
+
+}  // namespace
+
+const char* Name(Branches v) { return base::NameOf(v, kBranches); }
+const char* Name(FusedCondition v) { return base::NameOf(v, kFused); }
+const char* Name(VisualCondition v) { return base::NameOf(v, kVisual); }
+const char* Name(SwitchMode v) { return base::NameOf(v, kSwitchMode); }
+const char* Name(SwitchPer v) { return base::NameOf(v, kSwitchPer); }
+Branches ParseBranches(const std::string& n) { return base::ParseName(n, "branches", kBranches); }
+FusedCondition ParseFusedCondition(const std::string& n) {
+  return base::ParseName(n, "fused_condition", kFused);
+}
+VisualCondition ParseVisualCondition(const std::string& n) {
+  return base::ParseName(n, "visual_condition", kVisual);
+}
+SwitchMode ParseSwitchMode(const std::string& n) { return base::ParseName(n, "switch_mode", kSwitchMode); }
+SwitchPer ParseSwitchPer(const std::string& n) { return base::ParseName(n, "switch_per", kSwitchPer); }
+const char* Name(Device v) { return base::NameOf(v, kDevice); }
+Device ParseDevice(const std::string& n) { return base::ParseName(n, "device", kDevice); }
+
+}  // namespace d3p::model
