@@ -69,15 +69,17 @@ endif()
 include(cmake/d3p_module.cmake)
 
 # ---- modules, in dependency order ----
+add_subdirectory(base)
 add_subdirectory(dataset)
 add_subdirectory(ingest)
 add_subdirectory(record)
 add_subdirectory(augment)
+add_subdirectory(model)  # model/config.h's names always; the networks with LibTorch
 if(D3P_WITH_TORCH)
   add_subdirectory(train)
 endif()
 add_subdirectory(export)
-add_subdirectory(tools/sim)
+add_subdirectory(sim)
 add_subdirectory(tools)
 if(D3P_BUILD_TESTS)
   add_subdirectory(tests)

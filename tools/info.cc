@@ -75,7 +75,7 @@ void AddInfoCommand(CLI::App& app) {
   cmd->callback([o] {
     dataset::DatasetInfo info = dataset::ReadInfo(o->file);
     if (o->json)
-      std::cout << InfoJson(info).dump(2) << "\n";
+      std::cout << dataset::InfoJson(info) << "\n";
     else
       PrintInfo(info);
   });

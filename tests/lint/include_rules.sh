@@ -1,37 +1,73 @@
 #!/usr/bin/env bash
-# STYLE.md point 3: heavy dependencies stay at their edges, and public headers (X/X.h) include
-# only the standard library and other d3p public headers. Fails listing every violation.
+# STYLE.md point 3 and docs/architecture.md: heavy dependencies stay at their edges, a module is
+# reached from outside only through its declared public headers, and public headers include only
+# the standard library and other public headers (model/model.h alone may include LibTorch).
+# No exceptions. Fails listing every violation.
 set -uo pipefail
 cd "$1" || exit 1
 fail=0
+modules="base dataset ingest record augment model train export sim"
+# The declared public headers, module by module (docs/architecture.md).
+public="base/base.h dataset/dataset.h dataset/hdf5.h ingest/ingest.h ingest/recording.h \
+record/record.h augment/augment.h model/config.h model/model.h train/train.h export/export.h \
+sim/sim.h"
+is_public() { for p in $public; do [ "$p" = "$1" ] && return 0; done; return 1; }
+
 rule() {  # rule LABEL INCLUDE_REGEX ALLOWED_DIR_REGEX
   local hits
   hits=$(grep -rnE "^\s*#\s*include\s*[<\"]($2)" --include='*.h' --include='*.cc' --include='*.cpp' \
-         dataset ingest record augment train export tools 2>/dev/null | grep -vE "^($3)/" || true)
+         $modules tools 2>/dev/null | grep -vE "^($3)/" || true)
   if [ -n "$hits" ]; then echo "$1 included outside its folders:"; echo "$hits"; fail=1; fi
 }
-rule "LibTorch" 'torch/|ATen/|c10/' 'train|export'
+rule "LibTorch" 'torch/|ATen/|c10/' 'model|train|export'
 rule "CLI11" 'CLI/' 'tools'
 rule "HDF5" 'hdf5\.h|H5[A-Za-z]*\.h' 'dataset|ingest'
 rule "OpenCV" 'opencv2/' 'ingest|augment|tools|export'
-rule "Cyclone DDS" 'dds/' 'ingest/record[^/]*|record'
-rule "MuJoCo/OSMesa" 'mujoco/|GL/osmesa' 'tools/sim'
-# Public headers: only <std> and "module/module.h" style d3p headers.
-for h in dataset/dataset.h ingest/ingest.h record/record.h augment/augment.h train/train.h export/export.h tools/sim/sim.h; do
+rule "Cyclone DDS" 'dds/' 'record'
+rule "MuJoCo/OSMesa" 'mujoco/|GL/osmesa' 'sim'
+
+# Public headers: only <std> and other public d3p headers; a third-party header only where the
+# header is that library's edge (model/model.h: torch; dataset/hdf5.h: HDF5).
+for h in $public; do
   [ -f "$h" ] || continue
-  bad=$(grep -nE '^\s*#\s*include' "$h" | grep -vE '#\s*include\s*<[a-z_0-9]+>' \
-        | grep -vE '#\s*include\s*"(dataset/dataset|ingest/ingest|record/record|augment/augment|train/train|export/export|tools/sim/sim)\.h"' || true)
-  if [ -n "$bad" ]; then echo "$h includes more than the standard library and d3p public headers:"; echo "$bad"; fail=1; fi
+  while IFS= read -r line; do
+    inc=$(sed -nE 's/^\s*#\s*include\s*"([^"]+)".*/\1/p' <<<"$line")
+    if [ -n "$inc" ]; then
+      is_public "$inc" || { echo "$h includes the non-public header $inc"; fail=1; }
+      continue
+    fi
+    sys=$(sed -nE 's/^\s*#\s*include\s*<([^>]+)>.*/\1/p' <<<"$line")
+    [ -z "$sys" ] && continue
+    [[ "$sys" =~ ^[a-z_0-9]+$ ]] && continue            # the standard library
+    [ "$h" = model/model.h ] && [[ "$sys" =~ ^torch/ ]] && continue
+    [ "$h" = dataset/hdf5.h ] && [ "$sys" = hdf5.h ] && continue
+    echo "$h includes <$sys>: a public header may include only the standard library"; fail=1
+  done < <(grep -E '^\s*#\s*include' "$h")
 done
-# A module's internal headers are not included from other modules (one sanctioned exception:
-# export/ builds on the trainer's torch model types in train/model.h; record/ hands its spooled
-# episodes to ingest's per-recording conversion and MCAP reader, and reuses its CRC32).
-for m in dataset ingest record augment train export; do
+# model/config.h, train/train.h and export/export.h must stay free of torch, transitively.
+for h in model/config.h train/train.h export/export.h; do
+  seen=" "; queue=("$h")
+  while [ ${#queue[@]} -gt 0 ]; do
+    cur=${queue[0]}; queue=("${queue[@]:1}")
+    case "$seen" in *" $cur "*) continue;; esac
+    seen="$seen$cur "
+    [ -f "$cur" ] || continue
+    if grep -qE '^\s*#\s*include\s*<(torch|ATen|c10)/' "$cur"; then
+      echo "$h reaches LibTorch through $cur"; fail=1
+    fi
+    while IFS= read -r inc; do [ -n "$inc" ] && queue+=("$inc"); done \
+      < <(sed -nE 's/^\s*#\s*include\s*"([^"]+)".*/\1/p' "$cur")
+  done
+done
+# Another module's header is included only when it is declared public.
+for m in $modules; do
   hits=$(grep -rnE "#\s*include\s*\"$m/[a-z_0-9/]+\.h\"" --include='*.h' --include='*.cc' \
-         dataset ingest record augment train export tools 2>/dev/null | grep -vE "^$m/" | grep -vE "\"$m/$m\.h\"" \
-         | grep -vE '^export/[^:]+:[0-9]+:\s*#\s*include\s*"train/model\.h"' \
-         | grep -vE '^record/[^:]+:[0-9]+:\s*#\s*include\s*"ingest/(recording_episode|recording|codec|messages)\.h"' || true)
-  if [ -n "$hits" ]; then echo "internal headers of $m/ included from elsewhere:"; echo "$hits"; fail=1; fi
+         $modules tools 2>/dev/null | grep -vE "^$m/" || true)
+  while IFS= read -r hit; do
+    [ -z "$hit" ] && continue
+    inc=$(sed -nE 's/.*#\s*include\s*"([^"]+)".*/\1/p' <<<"$hit")
+    is_public "$inc" || { echo "internal header of $m/ included from elsewhere: $hit"; fail=1; }
+  done <<<"$hits"
 done
 if [ $fail -eq 0 ]; then echo "include rules: 1 passed, 0 failed"; else echo "include rules: 0 passed, 1 failed"; fi
 exit $fail
