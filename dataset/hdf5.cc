@@ -128,18 +128,26 @@ File CreateFile(const std::string& path) {
 
 // ---- structure ----
 
-bool Exists(const File& f, const std::string& path) {
-  Lock lock;
-  // Walk component by component: H5Lexists fails on a missing intermediate group.
+namespace {
+
+// Walks component by component: H5Lexists fails on a missing intermediate group.
+bool LinkExists(hid_t file, const std::string& path) {
   std::string cur;
   std::stringstream ss(path);
   std::string part;
   while (std::getline(ss, part, '/')) {
     if (part.empty()) continue;
     cur += "/" + part;
-    if (H5Lexists(f, cur.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (H5Lexists(file, cur.c_str(), H5P_DEFAULT) <= 0) return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool Exists(const File& f, const std::string& path) {
+  Lock lock;
+  return LinkExists(f, path);
 }
 
 namespace {
@@ -469,18 +477,6 @@ Handle DatasetCreateProps() {
 }
 
 namespace {
-
-bool LinkExists(hid_t file, const std::string& path) {
-  std::string cur;
-  std::stringstream ss(path);
-  std::string part;
-  while (std::getline(ss, part, '/')) {
-    if (part.empty()) continue;
-    cur += "/" + part;
-    if (H5Lexists(file, cur.c_str(), H5P_DEFAULT) <= 0) return false;
-  }
-  return true;
-}
 
 std::string ParentOf(const std::string& path) {
   size_t slash = path.rfind('/');

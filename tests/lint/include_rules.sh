@@ -22,7 +22,7 @@ rule() {  # rule LABEL INCLUDE_REGEX ALLOWED_DIR_REGEX
 rule "LibTorch" 'torch/|ATen/|c10/' 'model|train|export'
 rule "CLI11" 'CLI/' 'tools'
 rule "HDF5" 'hdf5\.h|H5[A-Za-z]*\.h' 'dataset|ingest'
-rule "OpenCV" 'opencv2/' 'ingest|augment|tools|export'
+rule "OpenCV" 'opencv2/' 'ingest|augment|export'
 rule "Cyclone DDS" 'dds/' 'record'
 rule "MuJoCo/OSMesa" 'mujoco/|GL/osmesa' 'sim'
 
