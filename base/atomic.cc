@@ -83,6 +83,7 @@ void RenameOver(const std::string& partial, const std::string& path) {
 void ReplaceAtomic(const std::string& path,
                    const std::function<void(const std::string& partial_path)>& write) {
   const std::string partial = path + ".partial";
+  IgnoreFileSizeSignal();  // a file-size limit is an error to report, not a kill
   {
     std::error_code ec;
     std::filesystem::remove_all(partial, ec);

@@ -1,8 +1,9 @@
 // d3p::base: the plumbing every module needs and none owns. Files are replaced atomically
 // (PATH.partial, fsync, rename, fsync of the folder: a crash leaves the old PATH or the new one,
-// never a torn one), RGB8 images are encoded as PNG, curves are rasterised into PNG plots with
-// axis labels, tick values and a legend (a built-in 5x7 bitmap font), and benchmarks take
-// medians of wall times from a steady clock.
+// never a torn one), inputs are checked to be regular files and outputs to be none of the
+// inputs (SameFile, by identity), RGB8 images are encoded as PNG, curves are rasterised into PNG
+// plots with axis labels, tick values and a legend (a built-in 5x7 bitmap font), and benchmarks
+// take medians of wall times from a steady clock.
 // Input and output: paths, byte strings, RGB8 pixels [H, W, 3] row-major, doubles.
 // Depends on the standard library and zlib only; no other d3p module, no HDF5, torch or OpenCV.
 #pragma once
@@ -36,6 +37,26 @@ void ReplaceAtomic(const std::string& path,
 void CommitPartial(const std::string& path);
 // ReplaceAtomic with a file holding exactly `bytes`.
 void WriteFileAtomic(const std::string& path, std::string_view bytes);
+
+// ---- file identity and kind ----
+
+// True when `a` and `b` name the same file: both exist and have the same device and inode
+// (hard links, symlinks, "./x" vs "x", "../d/x" all count), or one does not exist yet and
+// resolves to where the other is (realpath of its parent folder + its name, compared with the
+// other's realpath; two missing paths compare that way too). False for an empty path. Use it
+// to refuse an output that is also an input before anything is written.
+bool SameFile(const std::string& a, const std::string& b);
+// Throws std::runtime_error "PATH: no such file" when `path` does not exist (or a folder on
+// the way is not one), "PATH: not a regular file (a FIFO)" (likewise "a directory", "a
+// character device", "a block device", "a socket") when it is not a regular file (symlinks are
+// followed), "PATH: cannot open: <errno text>" when it cannot be stat'ed. Call it before
+// opening an input for reading: opening a FIFO or a device would block or read forever.
+void RequireRegularFile(const std::string& path);
+// Sets SIGXFSZ to ignored in this process (idempotent), so that a write past the file-size
+// limit (`ulimit -f`) fails with EFBIG, which the writer reports as an error and cleans up
+// after (PATH.partial removed), instead of the kernel killing the process with the partial left
+// behind. ReplaceAtomic and the dataset writer call it before writing; a main may call it first.
+void IgnoreFileSizeSignal();
 
 // ---- PNG ----
 

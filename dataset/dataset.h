@@ -251,6 +251,8 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
 // Seeded split of episode ids. Fractions of the episodes go to val and test (rounded to the
 // nearest integer, at least one each when the fraction is > 0 and at least two episodes exist);
 // the rest to train. Deterministic across platforms (own Fisher-Yates on std::mt19937_64).
+// A val or test split that gets no episode is left out (an empty split would read as "every
+// episode", and validate reports one); throws std::invalid_argument when train would be empty.
 struct SplitOptions {
   double val_fraction = 0.1;
   double test_fraction = 0.0;
@@ -267,7 +269,9 @@ void WriteSplits(const std::string& path,
                  const std::vector<std::pair<std::string, std::vector<int64_t>>>& splits);
 
 // Concatenates compatible files (same cameras and sizes, dims, fps, h, l, pad mode) into `out`.
-// Throws std::invalid_argument saying which input differs and how.
+// Throws std::invalid_argument saying which input differs and how, and "OUT: output is also an
+// input (IN)" when `out` is an input by identity (base::SameFile: `./a.h5` for a.h5, a hard link
+// or a symlink) or an input is OUT.partial; nothing is written then.
 // Episodes, frames and stats go through the same writer core as Writer, so merging the pieces of
 // a conversion gives the same bytes as writing it whole when provenance and splits match too.
 struct MergeOptions {

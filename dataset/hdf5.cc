@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "dataset/zstd_filter.h"
 
 namespace d3p::dataset::hdf5 {
@@ -23,6 +24,12 @@ std::recursive_mutex& Mutex() {
 
 // What a thread's first Lock does, with the mutex held.
 void InitLocked() {
+  // No library shutdown at exit (H5dont_atexit must precede every other HDF5 call): after a
+  // failed write (disk full, file-size limit) H5Fclose fails and leaves a half-closed file in
+  // HDF5's table, which HDF5 1.10's exit-time close then dereferences (SIGSEGV after the error
+  // line). d3p closes every file it opens explicitly (RAII), so nothing is lost by skipping it.
+  static std::once_flag no_atexit;
+  std::call_once(no_atexit, [] { H5dont_atexit(); });
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // error stacks are per thread
   static std::once_flag once;
   std::call_once(once, [] { internal::RegisterZstdFilter(); });
@@ -110,6 +117,9 @@ File OpenFile(const std::string& path, Mode mode) {
   struct stat st;
   if (stat(path.c_str(), &st) != 0) Fail(path, "", std::string("cannot open: ") + strerror(errno));
   if (S_ISDIR(st.st_mode)) Fail(path, "", "is a directory, not an HDF5 file");
+  // A FIFO or a device would block H5Fis_hdf5 / H5Fopen forever (or read without end).
+  base::RequireRegularFile(path);
+  if (mode == Mode::kReadWrite) base::IgnoreFileSizeSignal();
   if (H5Fis_hdf5(path.c_str()) <= 0) Fail(path, "", "not an HDF5 file (or its superblock is damaged)");
   hid_t f = H5Fopen(path.c_str(), mode == Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY,
                     H5P_DEFAULT);
@@ -119,6 +129,7 @@ File OpenFile(const std::string& path, Mode mode) {
 
 File CreateFile(const std::string& path) {
   Lock lock;
+  base::IgnoreFileSizeSignal();  // past `ulimit -f` a write fails (EFBIG) instead of killing us
   Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
   H5Pset_obj_track_times(fcpl, false);
   hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
@@ -230,6 +241,50 @@ size_t NumElements(const std::vector<int64_t>& dims) {
   return n;
 }
 
+// prod(dims) * elem_bytes, saturating at UINT64_MAX (hostile dims overflow 64 bits).
+uint64_t SaturatingBytes(const std::vector<int64_t>& dims, uint64_t elem_bytes) {
+  unsigned __int128 n = elem_bytes;
+  for (int64_t d : dims) {
+    n *= static_cast<uint64_t>(std::max<int64_t>(d, 0));
+    if (n > UINT64_MAX) return UINT64_MAX;
+  }
+  return static_cast<uint64_t>(n);
+}
+
+}  // namespace
+
+uint64_t MaxReadBytes(hid_t dataset) {
+  Lock lock;
+  Handle file(H5Iget_file_id(dataset));
+  hsize_t file_bytes = 0;
+  if (!file.valid() || H5Fget_filesize(file, &file_bytes) < 0) file_bytes = 0;
+  uint64_t bound = file_bytes;
+  Handle dcpl(H5Dget_create_plist(dataset));
+  if (dcpl.valid() && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_nfilters(dcpl) > 0) {
+    // Filtered chunks: what is stored, expanded by at most kMaxFilterExpansion.
+    const unsigned __int128 b =
+        static_cast<unsigned __int128>(H5Dget_storage_size(dataset)) * kMaxFilterExpansion;
+    bound = b > UINT64_MAX ? UINT64_MAX : static_cast<uint64_t>(b);
+  }
+  return std::max<uint64_t>(bound, kReadFloorBytes);
+}
+
+namespace {
+
+// Throws "FILE: PATH: declares N bytes (SHAPE), more than the file can hold (at most M)" unless
+// `bytes` of `dataset` fit MaxReadBytes: the check before any allocation of a whole object.
+void CheckReadBytes(const File& f, const std::string& path, hid_t dataset,
+                    const std::vector<int64_t>& dims, uint64_t bytes) {
+  const uint64_t bound = MaxReadBytes(dataset);
+  if (bytes <= bound) return;
+  std::string shape;
+  for (int64_t d : dims) shape += (shape.empty() ? "" : ", ") + std::to_string(d);
+  Fail(f.path(), path,
+       "declares " + std::to_string(bytes) + " bytes of data (shape [" + shape +
+           "]), more than the file can hold (" + std::to_string(bound) +
+           " bytes at most), a damaged or hostile file");
+}
+
 const char* ClassName(H5T_class_t c) {
   switch (c) {
     case H5T_INTEGER: return "integer";
@@ -257,6 +312,7 @@ std::vector<T> ReadNumeric(const File& f, const std::string& path, hid_t mem_typ
                              ClassName(*classes.begin()));
   }
   std::vector<int64_t> dims = Dims(d);
+  CheckReadBytes(f, path, d, dims, SaturatingBytes(dims, sizeof(T)));
   std::vector<T> out(NumElements(dims));
   if (!out.empty() && H5Dread(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     Fail(f.path(), path, "read failed (truncated or corrupt data)");
@@ -315,6 +371,11 @@ std::vector<uint8_t> ReadRowsU8(const File& f, const std::string& path, int64_t 
   std::vector<hsize_t> start(dims.size(), 0), cnt(dims.begin(), dims.end());
   start[0] = static_cast<hsize_t>(row);
   cnt[0] = static_cast<hsize_t>(count);
+  {
+    std::vector<int64_t> want(dims);
+    want[0] = count;
+    CheckReadBytes(f, path, d, want, SaturatingBytes(want, 1));
+  }
   const size_t row_bytes = NumElements(std::vector<int64_t>(dims.begin() + 1, dims.end()));
   std::vector<uint8_t> out(static_cast<size_t>(count) * row_bytes);
   Handle space(H5Dget_space(d));
@@ -330,7 +391,12 @@ std::vector<std::string> ReadStrings(const File& f, const std::string& path) {
   Handle d = OpenDataset(f, path);
   Handle type(H5Dget_type(d));
   if (H5Tget_class(type) != H5T_STRING) Fail(f.path(), path, "is not a string dataset");
-  const size_t n = NumElements(Dims(d));
+  const std::vector<int64_t> dims = Dims(d);
+  // A variable-length string costs at least a pointer here and a heap reference in the file.
+  CheckReadBytes(f, path, d, dims,
+                 SaturatingBytes(dims, H5Tis_variable_str(type) > 0 ? sizeof(char*)
+                                                                    : H5Tget_size(type)));
+  const size_t n = NumElements(dims);
   std::vector<std::string> out;
   if (n == 0) return out;
   Handle mt = StringMemType(type);

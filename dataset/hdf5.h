@@ -14,7 +14,7 @@
 // HDF5 path, "/" for the root; left out for whole-file problems).
 // Input and output: paths, HDF5 object paths ("/a/b"), plain vectors in C order.
 // Depends on HDF5 (this header includes <hdf5.h>: include it only from dataset/ and ingest/,
-// and link HDF5::HDF5 there) and zstd (the filter); no other d3p module.
+// and link HDF5::HDF5 there), zstd (the filter) and base (file checks); no other d3p module.
 #pragma once
 
 #include <hdf5.h>
@@ -88,8 +88,10 @@ class File {
 enum class Mode { kRead, kReadWrite };
 
 // Opens an existing file. Throws "PATH: cannot open: <errno text>", "PATH: is a directory, not
-// an HDF5 file", "PATH: not an HDF5 file (or its superblock is damaged)" or "PATH: HDF5 cannot
-// open it: truncated or corrupt file".
+// an HDF5 file", "PATH: not a regular file (a FIFO)" (or a device, a socket: see
+// base::RequireRegularFile; checked before HDF5 touches it, so a FIFO never blocks), "PATH: not
+// an HDF5 file (or its superblock is damaged)" or "PATH: HDF5 cannot open it: truncated or
+// corrupt file".
 File OpenFile(const std::string& path, Mode mode = Mode::kRead);
 // Creates PATH (truncating it) with object time tracking off, so that the same contents give
 // the same bytes. Throws "PATH: cannot create (directory missing or not writable?)".
@@ -118,6 +120,23 @@ std::vector<int64_t> Dims(const File& f, const std::string& path);
 bool IsUint8(const File& f, const std::string& path);
 
 // ---- reads (whole objects, C order; `dims`, when given, gets the dataset's shape) ----
+//
+// Every read below first checks the bytes it would allocate against what the file can hold
+// (MaxReadBytes), so a small file declaring a huge shape (a /frames/qpos of (2e8, 8) never
+// written) fails with "FILE: PATH: declares N bytes of data (shape [..]), more than the file
+// can hold (M bytes at most), a damaged or hostile file" instead of allocating gigabytes.
+
+// Any whole-object read up to this many bytes is allowed, whatever the file's size (fill
+// values of unwritten chunks, small foreign files).
+inline constexpr uint64_t kReadFloorBytes = uint64_t{64} << 20;
+// Filtered (compressed) chunks are taken to expand at most this much: deflate's limit is about
+// 1032:1; zstd exceeds it only on near-constant data, which the floor above covers for sizes
+// any real stream has.
+inline constexpr uint64_t kMaxFilterExpansion = 1024;
+// The most bytes a read of `dataset` may allocate: the file's size for unfiltered data
+// (contiguous, compact or chunked), the stored chunk bytes * kMaxFilterExpansion for filtered
+// chunks; never less than kReadFloorBytes.
+uint64_t MaxReadBytes(hid_t dataset);
 
 // A float dataset (float32 or float64 stored) as float32. Throws "FILE: PATH: holds HDF5 type
 // class N, expected float" for another class, "read failed (truncated or corrupt data)".

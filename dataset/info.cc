@@ -1,6 +1,7 @@
 #include <sys/stat.h>
 
 #include <cstdio>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -18,6 +19,19 @@ int64_t FileSize(const std::string& path) {
   return st.st_size;
 }
 
+namespace {
+
+// An integer attribute read as int64 and range-checked before it is narrowed: a 64-bit
+// format_version of 2^32 + 1 must not read as 1.
+int ReadAttrInt32(const File& f, const std::string& obj, const std::string& name) {
+  const int64_t v = ReadAttrInt(f, obj, name);
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    Fail(f.path(), obj, "attribute '" + name + "' is " + std::to_string(v) + ", out of range");
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
 DatasetInfo ReadInfoFromFile(const File& f, bool check_version) {
   Lock lock;
   const std::string& path = f.path();
@@ -28,7 +42,7 @@ DatasetInfo ReadInfoFromFile(const File& f, bool check_version) {
   std::string format = ReadAttrString(f, "/", "format");
   if (format != kFormatName)
     Fail(path, "/", "format is '" + format + "', not '" + kFormatName + "'");
-  info.format_version = static_cast<int>(ReadAttrInt(f, "/", "format_version"));
+  info.format_version = ReadAttrInt32(f, "/", "format_version");
   if (check_version && info.format_version > kFormatVersion)
     Fail(path, "/", "format_version " + std::to_string(info.format_version) +
                         " is newer than this d3p reads (" + std::to_string(kFormatVersion) +
@@ -39,10 +53,10 @@ DatasetInfo ReadInfoFromFile(const File& f, bool check_version) {
   info.action_kind = ReadAttrString(f, "/", "action_kind");
   info.created_by = ReadAttrString(f, "/", "created_by");
   info.zstd_level = HasAttr(f, "/", "zstd_level")
-                        ? static_cast<int>(ReadAttrInt(f, "/", "zstd_level"))
+                        ? ReadAttrInt32(f, "/", "zstd_level")
                         : 0;
-  info.horizon = static_cast<int>(ReadAttrInt(f, kIndex, "h"));
-  info.chunk = static_cast<int>(ReadAttrInt(f, kIndex, "l"));
+  info.horizon = ReadAttrInt32(f, kIndex, "h");
+  info.chunk = ReadAttrInt32(f, kIndex, "l");
   std::string pad = ReadAttrString(f, kIndex, "pad_mode");
   try {
     info.pad_mode = ParsePadMode(pad);
@@ -68,6 +82,13 @@ DatasetInfo ReadInfoFromFile(const File& f, bool check_version) {
     std::vector<int64_t> s = Dims(d);
     if (s.size() != 4 || s[3] != 3)
       Fail(path, kImages + name, "shape must be [N, H, W, 3]");
+    // One frame is read whole (H*W*3 bytes): it must be something the file can hold.
+    if (s[1] < 1 || s[2] < 1 || s[1] > std::numeric_limits<int>::max() ||
+        s[2] > std::numeric_limits<int>::max() ||
+        static_cast<unsigned __int128>(s[1]) * s[2] * 3 > MaxReadBytes(d))
+      Fail(path, kImages + name,
+           "frame size " + std::to_string(s[1]) + "x" + std::to_string(s[2]) +
+               " is more than the file can hold (damaged or hostile file)");
     info.cameras.push_back({name, static_cast<int>(s[1]), static_cast<int>(s[2])});
     info.raw_bytes += s[0] * s[1] * s[2] * s[3];
   }
@@ -75,6 +96,8 @@ DatasetInfo ReadInfoFromFile(const File& f, bool check_version) {
     Handle d = OpenDataset(f, name);
     std::vector<int64_t> s = Dims(d);
     if (s.size() != 2) Fail(path, name, "shape must be [N, D]");
+    if (s[1] > std::numeric_limits<int>::max())
+      Fail(path, name, std::to_string(s[1]) + " dims, out of range");
     (name == kQpos ? info.qpos_dim : info.action_dim) = static_cast<int>(s[1]);
     info.raw_bytes += s[0] * s[1] * 4;
   }

@@ -1,6 +1,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "dataset/dataset.h"
 #include "dataset/layout.h"
 #include "dataset/writer_core.h"
@@ -58,9 +59,16 @@ bool IsZstdFrame(const std::vector<uint8_t>& b) {
 void Merge(const std::vector<std::string>& inputs, const std::string& out,
            const MergeOptions& options) {
   if (inputs.empty()) throw std::invalid_argument("merge needs at least one input");
+  // By identity, not by spelling: `-o ./a.h5` for input a.h5, a hard link or a symlink to an
+  // input would be overwritten (or, for OUT.partial, deleted) before it is read.
+  for (const std::string& in : inputs) {
+    if (base::SameFile(in, out))
+      throw std::invalid_argument(out + ": output is also an input (" + in + ")");
+    if (base::SameFile(in, out + ".partial"))
+      throw std::invalid_argument(out + ": input " + in + " is the output's partial file");
+  }
   std::vector<DatasetInfo> infos;
   for (const std::string& in : inputs) {
-    if (in == out) throw std::invalid_argument(out + ": output is also an input");
     infos.push_back(ReadInfo(in));
     std::string diff = Difference(infos.front(), infos.back());
     if (!diff.empty())

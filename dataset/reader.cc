@@ -14,12 +14,21 @@ using internal::File;
 using internal::Handle;
 using internal::Lock;
 
+namespace {
+// How the reader gets one frame of a camera.
+enum class ChunkPath {
+  kHdf5,  // H5Dread of a hyperslab: any chunking, any filter HDF5 can decode (deflate, ...)
+  kZstd,  // one chunk per frame, d3p's zstd the only filter: raw chunk + zstd outside the lock
+  kRaw,   // one chunk per frame, no filter at all: the raw chunk is the pixels
+};
+}  // namespace
+
 struct Reader::Impl {
   std::string path;
   DatasetInfo info;
   File file;
-  std::vector<Handle> images;       // one dataset per camera
-  std::vector<bool> fast_chunks;    // chunk [1, H, W, 3] with only zstd (or no) filter
+  std::vector<Handle> images;          // one dataset per camera
+  std::vector<ChunkPath> fast_chunks;  // per camera: how a frame's chunk is read
   std::vector<float> qpos, action;
   std::vector<int64_t> timestamps;
   std::vector<int64_t> windows;
@@ -37,28 +46,28 @@ struct Reader::Impl {
 
 namespace {
 
-// True when every chunk is exactly one frame and the only filter is zstd: then the reader
-// fetches raw chunks under the HDF5 lock and decompresses outside it.
-bool HasFastChunks(hid_t dset, const CameraInfo& cam) {
+// kZstd when every chunk is exactly one frame of uint8 and the only filter is zstd: then the
+// reader fetches raw chunks under the HDF5 lock and decompresses outside it. kRaw for the same
+// chunking with no filter pipeline (the chunk is the pixels). kHdf5 for anything else.
+ChunkPath ChunkPathOf(hid_t dset, const CameraInfo& cam) {
   Lock lock;
   Handle dcpl(H5Dget_create_plist(dset));
-  if (H5Pget_layout(dcpl) != H5D_CHUNKED) return false;
+  if (H5Pget_layout(dcpl) != H5D_CHUNKED) return ChunkPath::kHdf5;
   hsize_t chunk[4];
-  if (H5Pget_chunk(dcpl, 4, chunk) != 4) return false;
+  if (H5Pget_chunk(dcpl, 4, chunk) != 4) return ChunkPath::kHdf5;
   if (chunk[0] != 1 || chunk[1] != hsize_t(cam.height) || chunk[2] != hsize_t(cam.width) ||
       chunk[3] != 3)
-    return false;
-  int n = H5Pget_nfilters(dcpl);
-  if (n > 1) return false;
-  if (n == 1) {
-    unsigned flags = 0;
-    size_t nelem = 0;
-    char name[64];
-    H5Z_filter_t id = H5Pget_filter2(dcpl, 0, &flags, &nelem, nullptr, sizeof(name), name, nullptr);
-    if (id != kZstdFilterId) return false;
-  }
+    return ChunkPath::kHdf5;
   Handle type(H5Dget_type(dset));
-  return H5Tget_class(type) == H5T_INTEGER && H5Tget_size(type) == 1;
+  if (H5Tget_class(type) != H5T_INTEGER || H5Tget_size(type) != 1) return ChunkPath::kHdf5;
+  const int n = H5Pget_nfilters(dcpl);
+  if (n == 0) return ChunkPath::kRaw;
+  if (n != 1) return ChunkPath::kHdf5;
+  unsigned flags = 0;
+  size_t nelem = 0;
+  char name[64];
+  H5Z_filter_t id = H5Pget_filter2(dcpl, 0, &flags, &nelem, nullptr, sizeof(name), name, nullptr);
+  return id == kZstdFilterId ? ChunkPath::kZstd : ChunkPath::kHdf5;
 }
 
 }  // namespace
@@ -77,7 +86,7 @@ Reader::Reader(const std::string& path, const ReaderOptions& options)
       Fail(path, internal::kImages + cam.name,
            std::to_string(s[0]) + " frames, the episode table has " +
                std::to_string(m.info.num_frames));
-    m.fast_chunks.push_back(HasFastChunks(d, cam));
+    m.fast_chunks.push_back(ChunkPathOf(d, cam));
     m.images.push_back(std::move(d));
   }
   m.qpos = hdf5::ReadFloats(m.file, internal::kQpos);
@@ -138,14 +147,18 @@ const std::vector<int64_t>& Reader::timestamps() const { return impl_->timestamp
 
 namespace {
 // Fetches the stored bytes of one frame's chunk under the HDF5 lock. Returns false when the
-// chunk was stored with its filter skipped (raw pixels).
+// chunk was stored with its filter skipped (raw pixels). `frame_bytes` is H*W*3: a chunk larger
+// than zstd's bound for it is refused before anything is allocated.
 bool FetchChunk(const std::string& path, const std::string& object, hid_t dset, int64_t frame,
-                std::vector<uint8_t>* out) {
+                size_t frame_bytes, std::vector<uint8_t>* out) {
   hsize_t offset[4] = {hsize_t(frame), 0, 0, 0};
   Lock lock;
   hsize_t size = 0;
   if (H5Dget_chunk_storage_size(dset, offset, &size) < 0 || size == 0)
     Fail(path, object, "chunk of frame " + std::to_string(frame) + " is missing");
+  if (size > ZSTD_compressBound(frame_bytes))
+    Fail(path, object, "chunk of frame " + std::to_string(frame) + " is " +
+                           std::to_string(size) + " bytes, more than a frame can take");
   out->resize(size);
   uint32_t filter_mask = 0;
   if (H5Dread_chunk(dset, H5P_DEFAULT, offset, &filter_mask, out->data()) < 0)
@@ -162,8 +175,10 @@ void Reader::ReadRawChunk(int camera, int64_t frame, std::vector<uint8_t>* out) 
   if (frame < 0 || frame >= m.info.num_frames)
     throw std::out_of_range("frame " + std::to_string(frame) + " does not exist");
   const std::string object = internal::kImages + m.info.cameras[camera].name;
-  if (!m.fast_chunks[camera]) Fail(m.path, object, "not stored as one zstd chunk per frame");
-  FetchChunk(m.path, object, m.images[camera], frame, out);
+  if (m.fast_chunks[camera] != ChunkPath::kZstd)
+    Fail(m.path, object, "not stored as one zstd chunk per frame");
+  const CameraInfo& cam = m.info.cameras[camera];
+  FetchChunk(m.path, object, m.images[camera], frame, size_t(cam.height) * cam.width * 3, out);
 }
 
 void Reader::ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) const {
@@ -175,10 +190,11 @@ void Reader::ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) con
   out->resize(bytes);
   if (frame < 0 || frame >= m.info.num_frames)
     throw std::out_of_range("frame " + std::to_string(frame) + " does not exist");
-  if (m.fast_chunks[camera]) {
+  if (m.fast_chunks[camera] != ChunkPath::kHdf5) {
     thread_local std::vector<uint8_t> raw;
     const std::string object = internal::kImages + cam.name;
-    if (!FetchChunk(m.path, object, m.images[camera], frame, &raw)) {
+    const bool filtered = FetchChunk(m.path, object, m.images[camera], frame, bytes, &raw);
+    if (!filtered || m.fast_chunks[camera] == ChunkPath::kRaw) {
       if (raw.size() != bytes) Fail(m.path, object, "unfiltered chunk has the wrong size");
       std::memcpy(out->data(), raw.data(), bytes);
       return;

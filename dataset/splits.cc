@@ -72,9 +72,13 @@ std::vector<std::pair<std::string, std::vector<int64_t>>> MakeSplits(int64_t n,
     std::sort(val.begin(), val.end());
     std::sort(test.begin(), test.end());
   }
+  if (train.empty())
+    throw std::invalid_argument("only " + std::to_string(n) +
+                                " episodes: too few for a train split beside val and test");
+  // An empty split would read as "every episode" (ReaderOptions::episodes): leave it out.
   std::vector<std::pair<std::string, std::vector<int64_t>>> out{{"train", train}};
-  if (!val.empty() || o.val_fraction > 0) out.emplace_back("val", val);
-  if (!test.empty() || o.test_fraction > 0) out.emplace_back("test", test);
+  if (!val.empty()) out.emplace_back("val", val);
+  if (!test.empty()) out.emplace_back("test", test);
   return out;
 }
 

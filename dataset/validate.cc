@@ -1,6 +1,7 @@
 #include <zstd.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -88,6 +89,11 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
                     std::to_string(kFormatVersion) + ")");
   if (info.fps <= 0 || !std::isfinite(info.fps))
     ck.Add("/", "fps is " + std::to_string(info.fps));
+  if (HasAttr(f, "/", "zstd_level") && (info.zstd_level < 1 || info.zstd_level > 22))
+    ck.Add("/", "zstd_level is " + std::to_string(info.zstd_level) + ", not in 1..22");
+  if (!info.provenance_json.empty() &&
+      nlohmann::json::parse(info.provenance_json, nullptr, false).is_discarded())
+    ck.Add(kProvenance, "is not valid JSON");
   if (info.horizon < 1) ck.Add(kIndex, "h is " + std::to_string(info.horizon));
   if (info.chunk < 1) ck.Add(kIndex, "l is " + std::to_string(info.chunk));
   const int64_t n = info.num_frames;
@@ -161,7 +167,12 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
 
   // Windows: inside episodes, and exactly the index for h.
   std::vector<int64_t> windows;
-  if (ck.Try(kWindows, [&] { windows = ReadInt64s(f, kWindows); }) && info.horizon >= 1) {
+  // The expected index is built from the episode table only when the table's frames are
+  // frames the file holds (its lengths may declare billions: no index of that size is built).
+  const bool table_backed =
+      info.qpos_dim > 0 && static_cast<int64_t>(qpos.size()) == n * info.qpos_dim;
+  if (ck.Try(kWindows, [&] { windows = ReadInt64s(f, kWindows); }) && info.horizon >= 1 &&
+      table_backed) {
     std::vector<int64_t> want = BuildWindowIndex(info.episodes, info.horizon);
     if (windows != want) {
       std::set<int64_t> have(windows.begin(), windows.end());
@@ -183,13 +194,16 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
 
   // Splits name existing episodes, each at most once.
   std::set<int64_t> seen;
-  for (const auto& [name, ids] : info.splits)
+  for (const auto& [name, ids] : info.splits) {
+    // An empty split is no split: a trainer would take "no train split" as "train on all".
+    if (ids.empty()) ck.Add(kSplits + "/" + name, "is empty (names no episode)");
     for (int64_t id : ids) {
       if (id < 0 || id >= static_cast<int64_t>(info.episodes.size()))
         ck.Add(kSplits + "/" + name, "episode " + std::to_string(id) + " does not exist");
       else if (!seen.insert(id).second)
         ck.Add(kSplits + "/" + name, "episode " + std::to_string(id) + " is in two splits");
     }
+  }
 
   // Every image chunk decompresses to one frame.
   if (options.check_images) {
@@ -203,15 +217,27 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
       int64_t bad = 0;
       std::string first;
       int64_t frames = std::min<int64_t>(n, Dims(d)[0]);
-      // d3p writes one zstd chunk per frame; any other layout is read through HDF5.
-      bool per_frame = false;
+      // d3p writes one zstd chunk per frame: those chunks (and one-frame chunks without any
+      // filter) are checked raw; any other layout or filter (deflate, ...) is read through
+      // HDF5, which decodes it as a reader would.
+      bool per_frame = false, unfiltered = false;
       {
         Handle dcpl(H5Dget_create_plist(d));
         hsize_t chunk[4] = {0, 0, 0, 0};
         per_frame = H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 4, chunk) == 4 &&
                     chunk[0] == 1 && chunk[1] == hsize_t(cam.height) &&
-                    chunk[2] == hsize_t(cam.width) && chunk[3] == 3 &&
-                    H5Pget_nfilters(dcpl) <= 1;
+                    chunk[2] == hsize_t(cam.width) && chunk[3] == 3 && IsUint8(f, object);
+        const int nfilters = H5Pget_nfilters(dcpl);
+        unfiltered = nfilters == 0;
+        if (nfilters == 1) {
+          unsigned flags = 0;
+          size_t nelem = 0;
+          char name[64];
+          per_frame = per_frame && H5Pget_filter2(dcpl, 0, &flags, &nelem, nullptr, sizeof(name),
+                                                  name, nullptr) == kZstdFilterId;
+        } else if (nfilters > 1) {
+          per_frame = false;
+        }
       }
       for (int64_t i = 0; i < frames; ++i) {
         hsize_t offset[4] = {hsize_t(i), 0, 0, 0};
@@ -227,11 +253,13 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
             err = "unreadable (truncated or corrupt)";
         } else if (H5Dget_chunk_storage_size(d, offset, &size) < 0 || size == 0) {
           err = "chunk missing";
+        } else if (size > ZSTD_compressBound(bytes)) {
+          err = "chunk of " + std::to_string(size) + " bytes, more than a frame can take";
         } else {
           raw.resize(size);
           if (H5Dread_chunk(d, H5P_DEFAULT, offset, &mask, raw.data()) < 0) {
             err = "chunk unreadable";
-          } else if (mask & 1u) {
+          } else if ((mask & 1u) || unfiltered) {
             if (size != bytes) err = "raw chunk of " + std::to_string(size) + " bytes";
           } else {
             size_t got = ZSTD_decompress(pix.data(), bytes, raw.data(), raw.size());

@@ -1,4 +1,10 @@
 d3p_test(dataset
   SOURCES writer_test.cc reader_test.cc stats_test.cc splits_test.cc validate_test.cc
-          merge_test.cc hdf5_test.cc
+          merge_test.cc hdf5_test.cc hardening_test.cc
   DEPS d3p::dataset HDF5::HDF5)
+# Hostile invocations of the dataset commands (issue 21): output = input by identity, FIFO and
+# device inputs, writes past `ulimit -f`.
+add_test(NAME dataset_hostile_cli
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_cli_test.sh $<TARGET_FILE:d3p>
+                 ${CMAKE_BINARY_DIR})
+set_tests_properties(dataset_hostile_cli PROPERTIES LABELS dataset TIMEOUT 300)
