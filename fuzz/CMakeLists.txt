@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
-# messages, rosbag2 .db3 images.
+# messages, rosbag2 .db3 images; and the pickle reader of RLBench demos.
 #
 # Two ways in:
 #  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
@@ -36,7 +36,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   # The parsers only: containers, codecs, message decoders, raw-image checks.
   set(P ${D3P_ROOT}/ingest)
   add_library(d3p_fuzz_parsers STATIC ${P}/codec.cc ${P}/recording.cc ${P}/mcap.cc
-              ${P}/rosbag2.cc ${P}/rosbag1.cc ${P}/messages.cc ${P}/image.cc)
+              ${P}/rosbag2.cc ${P}/rosbag1.cc ${P}/messages.cc ${P}/image.cc
+              ${P}/sim/pickle.cc ${D3P_ROOT}/base/files.cc)
   target_compile_options(d3p_fuzz_parsers PRIVATE ${D3P_FUZZ_FLAGS})
   target_include_directories(d3p_fuzz_parsers PUBLIC ${D3P_ROOT} PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_link_libraries(d3p_fuzz_parsers PRIVATE Threads::Threads PkgConfig::ZSTD PkgConfig::LZ4
@@ -49,7 +50,7 @@ else()
 endif()
 
 set(FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs under ctest")
-foreach(t mcap ros1 cdr db3)
+foreach(t mcap ros1 cdr db3 pickle)
   add_executable(fuzz_${t} fuzz_${t}.cc)
   target_compile_options(fuzz_${t} PRIVATE ${D3P_FUZZ_FLAGS})
   target_link_libraries(fuzz_${t} PRIVATE ${D3P_FUZZ_PARSERS} -fsanitize=fuzzer,address)

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -277,6 +278,33 @@ bool JpegSize(const uint8_t* d, size_t n, int* width, int* height) {
   return false;
 }
 
+bool PngSize(const uint8_t* d, size_t n, int64_t* width, int64_t* height) {
+  static const uint8_t kSig[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (n < 24 || !std::equal(kSig, kSig + 8, d) || std::memcmp(d + 12, "IHDR", 4) != 0) return false;
+  auto be32 = [&](size_t i) {
+    return (int64_t{d[i]} << 24) | (int64_t{d[i + 1]} << 16) | (int64_t{d[i + 2]} << 8) | d[i + 3];
+  };
+  *width = be32(16);
+  *height = be32(20);
+  return true;
+}
+
+void CheckCompressedImageSize(const uint8_t* d, size_t n, const std::string& what) {
+  int64_t w = 0, h = 0;
+  int jw = 0, jh = 0;
+  const char* kind = "PNG";
+  if (JpegSize(d, n, &jw, &jh)) {
+    w = jw, h = jh, kind = "JPEG";
+  } else if (!PngSize(d, n, &w, &h)) {
+    return;
+  }
+  if (w > kMaxImageSide || h > kMaxImageSide || w * h > kMaxImagePixels)
+    throw std::runtime_error(what + ": the " + kind + " declares " + std::to_string(w) + " x " +
+                             std::to_string(h) + " pixels, more than d3p decodes (at most " +
+                             std::to_string(kMaxImageSide) + " per side and " +
+                             std::to_string(kMaxImagePixels >> 20) + " MP)");
+}
+
 int DecodeFlagFor(int w, int h, const ImageTarget& t) {
   if (t.size == 0) return cv::IMREAD_COLOR;
   int side = t.center_crop ? std::min(w, h) : 0;
@@ -307,6 +335,7 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
     throw std::runtime_error("compressed image (format '" + m.format + "', " + std::to_string(n) +
                              " bytes) is neither JPEG nor PNG");
   if (n > 0x7fffffff) throw std::runtime_error("compressed image larger than 2 GiB");
+  CheckCompressedImageSize(d, n, "compressed image");
   cv::Mat buf(1, static_cast<int>(n), CV_8U, const_cast<uint8_t*>(d));
   cv::Mat img;
   if (depth) {

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <filesystem>
 #include <future>
@@ -12,9 +13,11 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
+#include "base/base.h"
 #include "ingest/shard.h"
 #include "ingest/source.h"
 
@@ -86,6 +89,49 @@ json InputFingerprint(const std::string& path) {
   return j;
 }
 
+// Refuses an output that is one of the inputs, or a file inside an input folder (a rosbag2
+// folder's .db3/.mcap, an RLBench PNG): writing it would replace the recording.
+void RefuseOutputAmongInputs(const std::string& output, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  auto refuse = [&](const std::string& input, const std::string& file) {
+    throw std::invalid_argument(output + ": the output is " +
+                                (file == input ? "the input " + input
+                                               : "a file of the input folder " + input + " (" +
+                                                     file + ")") +
+                                "; writing it would replace the recording: give another -o");
+  };
+  const std::string partial = output + ".partial";  // where the writer writes first
+  for (const std::string& input : inputs) {
+    if (base::SameFile(output, input)) refuse(input, input);
+    if (base::SameFile(partial, input))
+      throw std::invalid_argument(output + ": the input " + input + " is the output's partial "
+                                  "file, which writing would replace: give another -o");
+    std::error_code ec;
+    // A file inside a folder can only be the output if the output exists (a path that does not
+    // exist yet names none of the files found there): then compare by device and inode.
+    if (!fs::exists(output, ec) || !fs::is_directory(input, ec)) continue;
+    for (auto it = fs::recursive_directory_iterator(input, ec); !ec && it != fs::end(it);
+         it.increment(ec)) {
+      std::error_code fec;
+      if (it->is_regular_file(fec) && base::SameFile(output, it->path().string()))
+        refuse(input, it->path().string());
+    }
+  }
+}
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool StopRequested(const IngestOptions& o) {
+  return o.stop && o.stop->load(std::memory_order_relaxed);
+}
+[[noreturn]] void ThrowStopped(const IngestOptions& o) {
+  throw Stopped(o.output + ": stopped by a signal before it was written (nothing changed)");
+}
+
 struct Work {
   Source* source;
   EpisodeRef ref;
@@ -110,6 +156,7 @@ std::vector<std::string> FormatNames() {
 std::string DetectFormat(const std::string& path) {
   struct stat st;
   if (stat(path.c_str(), &st) != 0) throw std::invalid_argument(path + ": no such file or folder");
+  if (!S_ISDIR(st.st_mode)) base::RequireRegularFile(path);  // a FIFO would block the detectors
   for (const auto& f : internal::Formats())
     if (f.detect(path)) return f.name;
   std::string names;
@@ -124,8 +171,12 @@ IngestReport Ingest(const IngestOptions& o) {
   if (o.jobs < 1) throw std::invalid_argument("ingest: --jobs must be >= 1");
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
     throw std::invalid_argument("ingest: --shard I/N needs 0 <= I < N");
-  if (!(o.rate_hz > 0)) throw std::invalid_argument("ingest: --rate must be > 0");
+  if (!(o.rate_hz > 0) || !(o.rate_hz <= kMaxRateHz))
+    throw std::invalid_argument("ingest: --rate " + Num(o.rate_hz) +
+                                " is out of range: it must be > 0 and at most " +
+                                Num(kMaxRateHz) + " Hz");
   if (o.image_size < 0) throw std::invalid_argument("ingest: --image-size must be >= 0");
+  RefuseOutputAmongInputs(o.output, o.inputs);
 
   IngestReport report;
   std::vector<std::unique_ptr<Source>> sources;
@@ -136,7 +187,10 @@ IngestReport Ingest(const IngestOptions& o) {
   std::vector<size_t> first_work;        // per opened input: index of its first work item
   std::vector<size_t> work_count;        //   and how many it has
   for (const std::string& input : o.inputs) {
+    if (StopRequested(o)) ThrowStopped(o);
     try {
+      struct stat st;  // a FIFO or a device would block the readers: refuse it before they open it
+      if (stat(input.c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) base::RequireRegularFile(input);
       std::string format = o.format == "auto" ? DetectFormat(input) : o.format;
       const internal::Format* fmt = nullptr;
       for (const auto& f : internal::Formats())
@@ -211,7 +265,7 @@ IngestReport Ingest(const IngestOptions& o) {
       {
         std::unique_lock<std::mutex> lock(mu);
         cv.wait(lock, [&] { return stop || next >= n || next < written + 2 * o.jobs; });
-        if (stop || next >= n) return;
+        if (stop || next >= n || StopRequested(o)) return;
         i = next++;
       }
       Done d;
@@ -239,12 +293,21 @@ IngestReport Ingest(const IngestOptions& o) {
       Done d;
       {
         std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return done[i].has_value(); });
+        // A worker that saw the stop flag takes no more work: do not wait for it.
+        cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return done[i].has_value(); });
+        while (!done[i].has_value()) {
+          if (StopRequested(o)) {
+            lock.unlock();
+            ThrowStopped(o);
+          }
+          cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return done[i].has_value(); });
+        }
         d = std::move(*done[i]);
         done[i].reset();
         written = i + 1;
         cv.notify_all();
       }
+      if (StopRequested(o)) ThrowStopped(o);  // the episode may have been cut short by it
       report.issues.insert(report.issues.end(), d.issues.begin(), d.issues.end());
       bool ok = d.ok;
       if (ok) {
@@ -311,6 +374,7 @@ IngestReport Ingest(const IngestOptions& o) {
   }
   writer.set_provenance_json(prov.dump());
   writer.set_splits(splits);
+  if (StopRequested(o)) ThrowStopped(o);
   writer.Finish();
   return report;
 }

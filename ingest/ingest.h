@@ -12,7 +12,9 @@
 // Depends on: d3p::dataset, OpenCV, zstd, lz4, bz2, sqlite3, HDF5 (sim readers). Not torch.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,13 +44,17 @@ struct Mapping {
   std::string episode_topic;             // std_msgs topic whose messages split episodes
 };
 
+// The highest control clock Ingest accepts, Hz (rate_hz must be in (0, kMaxRateHz]): one dataset
+// frame per tick, so --rate 1e7 would make ten million frames per second of recording.
+constexpr double kMaxRateHz = 1000;
+
 struct IngestOptions {
   std::vector<std::string> inputs;       // files or folders, in the order episodes are written
   std::string output;                    // the dataset file (written atomically)
   std::string format = "auto";           // auto | mcap | rosbag2 | rosbag1 | rlbench |
                                          // robomimic | aloha | d3p-hdf5
   Mapping mapping;
-  double rate_hz = 10.0;                 // control clock for recordings, Hz
+  double rate_hz = 10.0;                 // control clock for recordings, Hz, (0, kMaxRateHz]
   double tolerance_s = 0.1;              // max age of a camera frame at a tick, s
   bool use_header_stamps = true;         // header.stamp when set, else log time
   int image_size = 128;                  // output side in pixels; 0 keeps the source size
@@ -60,6 +66,15 @@ struct IngestOptions {
   int shard_count = 1;                   //   I*E/N .. (I+1)*E/N of the E episodes (MergeShards)
   bool depth = false;                    // RLBench: also decode depth PNGs (near/far)
   dataset::ProgressFn progress;          // episodes done / total
+  // When set and it becomes true (a signal handler's flag), Ingest stops between inputs, between
+  // episodes and between the messages of a recording, removes the partial output and throws
+  // Stopped; the previous output file, if any, is untouched.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// Thrown by Ingest when options.stop became true: "OUTPUT: stopped before it was written".
+struct Stopped : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // A recoverable data defect (dropped frame, clock jump, skipped episode), for the report.
@@ -93,8 +108,11 @@ struct IngestReport {
 };
 
 // Runs the whole conversion. Throws std::runtime_error "INPUT: ..." when nothing can be written
-// (no input readable, a bad episode under strict, every episode skipped); the output is then
-// untouched.
+// (no input readable, a bad episode under strict, every episode skipped, an input that is not a
+// regular file or folder, such as a FIFO); the output is then untouched. Throws
+// std::invalid_argument before anything is read for options out of range and when the output is
+// one of the inputs, or one of the files inside an input folder (same device and inode, or the
+// same resolved path: `-o ./R.mcap` for R.mcap too), which would replace the recording.
 IngestReport Ingest(const IngestOptions& options);
 
 // The format name `auto` detection gives for `path`, or throws std::invalid_argument listing

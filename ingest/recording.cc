@@ -10,6 +10,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "ingest/readers.h"
 
 namespace d3p::ingest {
@@ -20,7 +21,8 @@ class FileSource : public ByteSource {
  public:
   explicit FileSource(const std::string& path) {
     name_ = path;
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    base::RequireRegularFile(path);  // opening a FIFO would block until a writer comes
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd_ < 0) throw std::runtime_error(path + ": cannot open: " + std::strerror(errno));
     struct stat st;
     if (fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
@@ -113,6 +115,8 @@ std::vector<TopicSummary> Recording::Summarize() {
 }
 
 std::string DetectRecordingFormat(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) base::RequireRegularFile(path);
   if (internal::LooksLikeMcap(path)) return "mcap";
   if (internal::LooksLikeRosbag1(path)) return "rosbag1";
   if (internal::LooksLikeRosbag2(path)) return "rosbag2";

@@ -65,6 +65,10 @@ class RecordingSource : public Source {
                   const IngestOptions& o)
       : path_(std::move(path)), open_(std::move(open)), o_(o), m_(o.mapping) {
     CheckMapping(path_, m_);
+    if (!(o.rate_hz > 0) || !(o.rate_hz <= kMaxRateHz))
+      throw std::invalid_argument(path_ + ": --rate " + std::to_string(o.rate_hz) +
+                                  " is out of range: it must be > 0 and at most " +
+                                  std::to_string(static_cast<int>(kMaxRateHz)) + " Hz");
     open_();  // fails early for an unreadable file
   }
 
@@ -137,6 +141,7 @@ class RecordingSource : public Source {
 
     rec->Read([&](int t) { return role_of(t) != kNone; },
               [&](const MessageView& msg) {
+                CheckStop();
                 const TopicMeta& tm = rec->topics()[msg.topic];
                 int r = role_of(msg.topic);
                 std::string type = NormalizeType(tm.type);
@@ -271,6 +276,7 @@ class RecordingSource : public Source {
       std::fill(cam_count.begin(), cam_count.end(), 0);
       rec->Read([&](int t) { int r = role_of(t); return r >= 0 && r < kJoints; },
                 [&](const MessageView& msg) {
+                  CheckStop();
                   int c = role_of(msg.topic);
                   int64_t ordinal = cam_count[c]++;
                   auto it = needed[c].find(ordinal);
@@ -318,6 +324,12 @@ class RecordingSource : public Source {
   bool HasGripper() const { return !m_.gripper.empty() || !m_.gripper_joints.empty(); }
 
   // Names of the first JointState on the joints topic, finger joints excluded.
+  // Ends a read when the caller's stop flag is set (Ingest then removes its partial output).
+  void CheckStop() const {
+    if (o_.stop && o_.stop->load(std::memory_order_relaxed))
+      throw Stopped(path_ + ": stopped by a signal");
+  }
+
   std::vector<std::string> FirstJointNames() const {
     std::unique_ptr<Recording> rec = open_();
     std::vector<std::string> names;
@@ -330,8 +342,12 @@ class RecordingSource : public Source {
                     throw std::invalid_argument(path_ + ": joints topic " + m_.joints +
                                                 " has type '" + tm.type +
                                                 "', not sensor_msgs/JointState");
+                  // Only a well-formed message names the joints: one pass 1 would skip (a
+                  // decode error, names and positions of different lengths) must not.
                   try {
-                    names = DecodeJointState(msg.data, msg.size, WireOf(tm.encoding)).name;
+                    JointStateMsg js = DecodeJointState(msg.data, msg.size, WireOf(tm.encoding));
+                    if (js.name.empty() || js.position.size() != js.name.size()) return;
+                    names = std::move(js.name);
                   } catch (const std::runtime_error&) {
                     return;  // a malformed message: the next one names the joints
                   }

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,7 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include "base/base.h"
 #include "ingest/codec.h"
 #include "ingest/readers.h"
 
@@ -256,22 +258,59 @@ class Concat : public Recording {
 };
 
 // A zstd-compressed storage file (compression_mode FILE), expanded into a temporary file that
-// is removed when the bag is closed.
+// is removed when the bag is closed, and by the constructor itself when it fails. The expansion
+// is checked as it is written: its first bytes must be SQLite's ("SQLite format 3") or MCAP's
+// magic, and the expanded file may hold at most
+// kMaxExpansion times the compressed size (at least kMinExpansionLimit bytes), so a small zstd
+// bomb fails after a few MB instead of filling $TMPDIR.
+constexpr uint64_t kMaxExpansion = 1000;
+constexpr uint64_t kMinExpansionLimit = uint64_t{1} << 20;
+
 class TempFile {
  public:
   explicit TempFile(const std::string& compressed, const std::string& suffix) {
+    base::RequireRegularFile(compressed);
     const char* tmp = std::getenv("TMPDIR");
     std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/d3p-bag-XXXXXX" + suffix;
     std::vector<char> name(pattern.begin(), pattern.end());
     name.push_back(0);
     int fd = mkstemps(name.data(), static_cast<int>(suffix.size()));
-    if (fd < 0) throw std::runtime_error(compressed + ": cannot create a temporary file");
-    ::close(fd);
+    if (fd < 0) throw std::runtime_error(compressed + ": cannot create a temporary file in " +
+                                         pattern.substr(0, pattern.rfind('/')) + ": " +
+                                         std::strerror(errno));
     path_ = name.data();
+    // Closes the file, and removes it unless the expansion succeeded.
+    struct Guard {
+      int fd;
+      const std::string& path;
+      ZSTD_DStream* z = nullptr;
+      bool ok = false;
+      ~Guard() {
+        if (z) ZSTD_freeDStream(z);
+        if (fd >= 0) ::close(fd);
+        if (!ok) std::remove(path.c_str());
+      }
+    } guard{fd, path_};
     std::ifstream in(compressed, std::ios::binary);
-    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
-    if (!in || !out) throw std::runtime_error(compressed + ": cannot read");
-    ZSTD_DStream* z = ZSTD_createDStream();
+    if (!in) throw std::runtime_error(compressed + ": cannot read");
+    in.seekg(0, std::ios::end);
+    const uint64_t compressed_size = static_cast<uint64_t>(std::max<std::streamoff>(in.tellg(), 0));
+    in.seekg(0);
+    const uint64_t limit = std::max(kMinExpansionLimit, compressed_size * kMaxExpansion);
+    const std::string kMcap("\x89MCAP0\r\n", 8), kSqlite("SQLite format 3\0", 16);
+    // The expanded file must start as a storage file does (checked once 8, then 16 bytes are in).
+    auto check_head = [&](const std::string& head, bool at_end) {
+      if (head.size() >= 8 && head.compare(0, 8, kMcap) == 0) return true;
+      if (head.size() >= 16 && head.compare(0, 16, kSqlite) == 0) return true;
+      if (head.size() >= 16 || at_end || (head.size() >= 8 && head.compare(0, 8, kSqlite, 0, 8) != 0))
+        throw std::runtime_error(compressed + ": expands to something that is neither an sqlite3 "
+                                 "database nor an MCAP file (checked on its first bytes)");
+      return false;
+    };
+    bool head_ok = false;
+    std::string head;  // the first 16 expanded bytes
+    uint64_t written = 0;
+    guard.z = ZSTD_createDStream();
     std::vector<char> ib(ZSTD_DStreamInSize()), ob(ZSTD_DStreamOutSize());
     size_t last = 0;
     for (;;) {
@@ -279,21 +318,39 @@ class TempFile {
       size_t got = static_cast<size_t>(in.gcount());
       if (got == 0) break;
       ZSTD_inBuffer zi{ib.data(), got, 0};
-      while (zi.pos < zi.size) {
+      for (;;) {  // until the input is used up and zstd holds no more output
         ZSTD_outBuffer zo{ob.data(), ob.size(), 0};
-        last = ZSTD_decompressStream(z, &zo, &zi);
-        if (ZSTD_isError(last)) {
-          ZSTD_freeDStream(z);
+        last = ZSTD_decompressStream(guard.z, &zo, &zi);
+        if (ZSTD_isError(last))
           throw std::runtime_error(compressed + ": zstd: " + ZSTD_getErrorName(last));
+        if (!head_ok) {
+          head.append(ob.data(), std::min<size_t>(zo.pos, 16 - head.size()));
+          head_ok = check_head(head, false);
         }
-        out.write(ob.data(), static_cast<std::streamsize>(zo.pos));
+        written += zo.pos;
+        if (written > limit)
+          throw std::runtime_error(compressed + ": expands past " + std::to_string(limit) +
+                                   " bytes (" + std::to_string(kMaxExpansion) +
+                                   " times its size, the limit for compressed storage files)");
+        for (size_t done = 0; done < zo.pos;) {
+          ssize_t w = ::write(fd, ob.data() + done, zo.pos - done);
+          if (w < 0 && errno == EINTR) continue;
+          if (w <= 0)
+            throw std::runtime_error(path_ + ": cannot write the expanded bag file: " +
+                                     std::strerror(errno));
+          done += static_cast<size_t>(w);
+        }
+        if (zi.pos == zi.size && zo.pos < zo.size) break;
       }
     }
-    ZSTD_freeDStream(z);
+    if (in.bad()) throw std::runtime_error(compressed + ": read error");
     if (last != 0) throw std::runtime_error(compressed + ": zstd stream is truncated");
-    if (!out) throw std::runtime_error(path_ + ": cannot write the expanded bag file");
+    if (!head_ok) check_head(head, true);
+    guard.ok = true;
   }
   ~TempFile() { std::remove(path_.c_str()); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
   const std::string& path() const { return path_; }
 
  private:
@@ -371,6 +428,7 @@ std::unique_ptr<Recording> OpenFolder(const std::string& dir) {
   std::vector<std::string> files;
   std::string storage, compression_format, compression_mode;
   if (fs::exists(yaml_path)) {
+    base::RequireRegularFile(yaml_path.string());
     YAML::Node root;
     try {
       root = YAML::LoadFile(yaml_path.string());
@@ -419,6 +477,7 @@ std::unique_ptr<Recording> OpenFolder(const std::string& dir) {
       path += ".zstd";
     if (!fs::exists(path))
       throw std::runtime_error(path + ": storage file listed in metadata.yaml is missing");
+    base::RequireRegularFile(path);  // a FIFO would block the reader
     if (compression_mode == "file") {
       std::string inner = EndsWith(path, ".zstd") ? path.substr(0, path.size() - 5) : path;
       temps.push_back(std::make_unique<TempFile>(path, EndsWith(inner, ".mcap") ? ".mcap" : ".db3"));
@@ -450,6 +509,7 @@ bool LooksLikeRosbag2(const std::string& path) {
   if (fs::is_directory(path, ec)) {
     fs::path yaml = fs::path(path) / "metadata.yaml";
     if (fs::exists(yaml, ec)) {
+      if (!fs::is_regular_file(yaml, ec)) return true;  // OpenFolder says what it is
       std::ifstream f(yaml);
       std::string line;
       for (int i = 0; i < 5 && std::getline(f, line); ++i)
@@ -468,6 +528,7 @@ bool LooksLikeRosbag2(const std::string& path) {
 std::unique_ptr<Recording> OpenRosbag2(const std::string& path) {
   namespace fs = std::filesystem;
   if (fs::is_directory(path)) return internal::OpenFolder(path);
+  base::RequireRegularFile(path);  // a FIFO would block the reader
   if (!internal::IsSqlite(path))
     throw std::runtime_error(path + ": not a rosbag2 folder or .db3 file");
   return std::make_unique<internal::Db3>(path, false);

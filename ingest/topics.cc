@@ -3,11 +3,16 @@
 #include <stdexcept>
 
 #include "ingest/ingest.h"
+#include "base/base.h"
 #include "ingest/recording.h"
+
+#include <sys/stat.h>
 
 namespace d3p::ingest {
 
 RecordingInfo ListTopics(const std::string& path, const std::string& format) {
+  struct stat st;  // a FIFO or a device would block the readers
+  if (::stat(path.c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) base::RequireRegularFile(path);
   RecordingInfo info;
   info.path = path;
   info.format = format == "auto" ? DetectRecordingFormat(path) : format;

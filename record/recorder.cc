@@ -13,7 +13,9 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <ctime>
 #include <deque>
@@ -22,10 +24,13 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
+#include "base/base.h"
 #include "dataset/dataset.h"
+#include "ingest/ingest.h"
 #include "ingest/recording.h"
 #include "record/record.h"
 #include "record/types.h"
@@ -140,6 +145,40 @@ struct Job {
 };
 
 // Converts spooled episodes in order on its own thread and appends them to the dataset.
+std::string Joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& x : v) s += (s.empty() ? "" : ",") + x;
+  return s.empty() ? "(none)" : s;
+}
+
+// Appending keeps the file's writer options and joint list: a session asking for others is
+// refused before DDS starts (the flag and the file's value named), instead of being ignored.
+void CheckAppendable(const std::string& path, const ingest::IngestOptions& in) {
+  const dataset::DatasetInfo info = dataset::ReadInfo(path);
+  auto refuse = [&](const std::string& flag, const std::string& mine, const std::string& file) {
+    throw std::invalid_argument("record: " + flag + " " + mine + " differs from " + path +
+                                "'s " + file + ": episodes are appended with the file's " +
+                                "settings (give " + flag + " " + file +
+                                ", or record into a new file)");
+  };
+  const dataset::WriterOptions& w = in.writer;
+  if (w.horizon != info.horizon)
+    refuse("--horizon", std::to_string(w.horizon), std::to_string(info.horizon));
+  if (w.chunk != info.chunk) refuse("--chunk", std::to_string(w.chunk), std::to_string(info.chunk));
+  if (w.pad_mode != info.pad_mode)
+    refuse("--pad-mode", dataset::PadModeName(w.pad_mode), dataset::PadModeName(info.pad_mode));
+  if (w.zstd_level != info.zstd_level)
+    refuse("--zstd-level", std::to_string(w.zstd_level), std::to_string(info.zstd_level));
+  if (std::abs(in.rate_hz - info.fps) > 1e-9 * std::max(1.0, info.fps)) {
+    std::ostringstream mine, file;
+    mine << in.rate_hz;
+    file << info.fps;
+    refuse("--rate", mine.str(), file.str());
+  }
+  if (!in.mapping.joint_names.empty() && in.mapping.joint_names != info.joint_names)
+    refuse("--joint-names", Joined(in.mapping.joint_names), Joined(info.joint_names));
+}
+
 class Converter {
  public:
   Converter(const RecordOptions& o, std::function<void(const std::string&)> log)
@@ -220,6 +259,17 @@ class Converter {
                     {"messages", job.messages}, {"seconds", job.seconds},
                     {"frames", out->frames},    {"spool", fs::path(spool).filename().string()}};
       bool exists = fs::exists(path);
+      if (exists) {
+        // The file's qpos dims are named: an episode whose joints are others would be appended
+        // as if they were the same (merge refuses such a pair).
+        const std::vector<std::string> file_names = dataset::ReadInfo(path).joint_names;
+        if (converted.joint_names != file_names)
+          throw std::runtime_error(path + ": the episode's joints " +
+                                   Joined(converted.joint_names) + " differ from the file's " +
+                                   Joined(file_names) +
+                                   " (give --joint-names in the file's order, or record into a "
+                                   "new file)");
+      }
       dataset::Writer writer = [&] {
         if (exists) return dataset::Writer::Append(path);
         dataset::WriterOptions wo = io.writer;
@@ -325,7 +375,13 @@ class Session {
     if (access(spool_dir_.c_str(), W_OK | X_OK) != 0)
       throw std::invalid_argument("record: spool folder " + spool_dir_ + " is not writable");
     ingest::CheckRecordingMapping(m);  // a bad mapping fails before DDS starts
-    if (fs::exists(o_.ingest.output)) dataset::ReadInfo(o_.ingest.output);  // appendable?
+    if (!(o_.ingest.rate_hz > 0) || !(o_.ingest.rate_hz <= ingest::kMaxRateHz))
+      throw std::invalid_argument("record: --rate must be > 0 and at most " +
+                                  std::to_string(static_cast<int>(ingest::kMaxRateHz)) + " Hz");
+    if (!o_.raw_path.empty() && base::SameFile(o_.raw_path, o_.ingest.output))
+      throw std::invalid_argument("record: --raw " + o_.raw_path + " is the output " +
+                                  o_.ingest.output + "; give another file");
+    if (fs::exists(o_.ingest.output)) CheckAppendable(o_.ingest.output, o_.ingest);
 
     const int domain = internal::DomainId(o_.domain_id);
     Entity pp(internal::CreateParticipant(domain));

@@ -8,7 +8,7 @@ target_link_libraries(d3p PRIVATE d3p::augment)
 set_source_files_properties(bench_augment.cc PROPERTIES COMPILE_DEFINITIONS
   D3P_AUGMENT_PEER="${PROJECT_SOURCE_DIR}/bench/peers/torchvision_augment.py")
 target_link_libraries(d3p PRIVATE d3p::dataset d3p::ingest CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_link_libraries(d3p PRIVATE yaml-cpp)  # ingest --map
+target_link_libraries(d3p PRIVATE yaml-cpp d3p::base)  # ingest --map; SameFile
 target_sources(d3p PRIVATE sim_cmd.cc bench_sim.cc)
 target_link_libraries(d3p PRIVATE d3p::sim)
 if(D3P_WITH_TORCH)

@@ -46,9 +46,23 @@ void AddIngestCommand(CLI::App& app) {
       in.shard_index = std::stoi(o->shard.substr(0, slash));
       in.shard_count = std::stoi(o->shard.substr(slash + 1));
     }
-    Progress bar("ingest");
-    in.progress = bar.Fn();
-    ingest::IngestReport report = ingest::Ingest(in);
+    ingest::IngestReport report;
+    {
+      Progress bar("ingest");
+      in.progress = bar.Fn();
+      // SIGINT/SIGTERM: stop at the next message or episode, remove the partial output, exit
+      // 130 (the previous output, if any, stays); a second signal kills as usual.
+      StopOnSignals signals(/*second_kills=*/true);
+      in.stop = signals.flag();
+      try {
+        report = ingest::Ingest(in);
+      } catch (const ingest::Stopped&) {
+        std::cerr << "d3p ingest: interrupted: " << in.output
+                  << " was not written (its partial file removed)\n";
+        throw ExitStatus{130};
+      }
+      in.stop = nullptr;
+    }
     if (!o->report.empty()) {
       std::ofstream f(o->report);
       f << ingest::ReportJson(report) << "\n";

@@ -17,6 +17,32 @@ std::vector<std::string> SplitList(const std::string& s) {
   return out;
 }
 
+namespace {
+
+// yaml-cpp keeps every entry of a mapping, duplicates included, and `m["key"]` answers the first:
+// a key written twice (two `joints:` lines) would silently resolve to one of them. Refuses any
+// mapping, nested ones included, that names a key twice.
+void RefuseDuplicateKeys(const YAML::Node& n, const std::string& path, const std::string& where) {
+  if (n.IsSequence()) {
+    for (size_t i = 0; i < n.size(); ++i) RefuseDuplicateKeys(n[i], path, where);
+    return;
+  }
+  if (!n.IsMap()) return;
+  std::vector<std::string> seen;
+  for (const auto& kv : n) {
+    std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "(a non-scalar key)";
+    if (std::find(seen.begin(), seen.end(), k) != seen.end())
+      throw std::invalid_argument(path + ": key '" + where + k + "' is given twice" +
+                                  (kv.first.Mark().line >= 0
+                                       ? " (again on line " + std::to_string(kv.first.Mark().line + 1) + ")"
+                                       : ""));
+    seen.push_back(k);
+    RefuseDuplicateKeys(kv.second, path, where + k + ".");
+  }
+}
+
+}  // namespace
+
 // Reads a map file (schemas/ingest_map.md) into the options; flags given on the command line
 // win over the file. `given(flag)` says whether a flag was on the command line.
 void ApplyMapFile(const std::string& path, const std::function<bool(const char*)>& given,
@@ -28,6 +54,7 @@ void ApplyMapFile(const std::string& path, const std::function<bool(const char*)
     throw std::invalid_argument(path + ": " + e.what());
   }
   if (!m.IsMap()) throw std::invalid_argument(path + ": the map file must be a YAML mapping");
+  RefuseDuplicateKeys(m, path, "");
   static const char* kKeys[] = {"cameras", "joints", "joint_names", "gripper_joints", "gripper",
                                 "action", "action_topic", "rate", "tolerance", "stamps",
                                 "image_size", "crop"};

@@ -1,6 +1,7 @@
 // d3p merge A.h5 B.h5 ... -o C.h5: concatenate compatible datasets; the shards of one
 // `d3p ingest --shard I/N` conversion merge back into the unsharded file, byte for byte.
 #include <iostream>
+#include <stdexcept>
 
 #include "ingest/ingest.h"
 #include "tools/cli.h"
@@ -30,13 +31,30 @@ void AddMergeCommand(CLI::App& app) {
     bool shards = false;
     if (!o->concat)
       for (const std::string& in : o->inputs) shards = shards || ingest::IsShard(in);
-    Progress bar("merge");
-    dataset::MergeOptions mo;
-    mo.progress = bar.Fn();
-    if (shards)
-      ingest::MergeShards(o->inputs, o->out, mo);
-    else
-      dataset::Merge(o->inputs, o->out, mo);
+    {
+      Progress bar("merge");
+      dataset::MergeOptions mo;
+      // SIGINT/SIGTERM: stop after the episode being copied; the partial output is removed as
+      // the writer unwinds and the command exits 130. A second signal kills as usual.
+      struct Interrupted {};
+      StopOnSignals signals(/*second_kills=*/true);
+      const std::atomic<bool>* stop = signals.flag();
+      dataset::ProgressFn draw = bar.Fn();
+      mo.progress = [draw, stop](int64_t done, int64_t total) {
+        if (draw) draw(done, total);
+        if (stop->load()) throw Interrupted{};
+      };
+      try {
+        if (shards)
+          ingest::MergeShards(o->inputs, o->out, mo);
+        else
+          dataset::Merge(o->inputs, o->out, mo);
+      } catch (const Interrupted&) {
+        std::cerr << "d3p merge: interrupted: " << o->out
+                  << " was not written (its partial file removed)\n";
+        throw ExitStatus{130};
+      }
+    }
     dataset::DatasetInfo info = dataset::ReadInfo(o->out);
     std::cout << o->out << ": " << info.episodes.size() << " episodes, " << info.num_frames
               << " frames, " << info.num_windows << " windows from " << o->inputs.size()

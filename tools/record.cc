@@ -1,5 +1,6 @@
 // d3p record -o OUT.h5 [mapping flags as d3p ingest]: live ROS 2 topics over Cyclone DDS ->
 // episodes appended to a dataset.
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -8,6 +9,28 @@
 #include "tools/mapping_flags.h"
 
 namespace d3p::tools {
+
+namespace {
+
+// Appending to an existing dataset: the writer options and rate not given on the command line
+// (nor, for the rate, by a map file) are the file's (record::Record refuses the ones given that differ, naming the flag).
+void AdoptFileSettings(const CLI::App& cmd, bool map_file, ingest::IngestOptions* in) {
+  std::error_code ec;
+  if (!std::filesystem::exists(in->output, ec)) return;
+  dataset::DatasetInfo info;
+  try {
+    info = dataset::ReadInfo(in->output);
+  } catch (const std::exception&) {
+    return;  // Record says what is wrong with it
+  }
+  if (!cmd.count("--horizon")) in->writer.horizon = info.horizon;
+  if (!cmd.count("--chunk")) in->writer.chunk = info.chunk;
+  if (!cmd.count("--pad-mode")) in->writer.pad_mode = info.pad_mode;
+  if (!cmd.count("--zstd-level")) in->writer.zstd_level = info.zstd_level;
+  if (!cmd.count("--rate") && !map_file) in->rate_hz = info.fps;  // a map file may set it
+}
+
+}  // namespace
 
 void AddRecordCommand(CLI::App& app) {
   struct Opts {
@@ -48,6 +71,7 @@ void AddRecordCommand(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print the report as JSON");
   cmd->callback([o, cmd] {
     ApplyMappingFlags(*cmd, &o->map, &o->rec.ingest);
+    AdoptFileSettings(*cmd, !o->map.map.empty(), &o->rec.ingest);
     o->rec.keyboard = !o->no_keys;
     o->rec.log = [](const std::string& line) { std::cerr << line << "\n"; };
     record::RecordReport r;

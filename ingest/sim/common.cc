@@ -11,12 +11,24 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "dataset/hdf5.h"
+#include "ingest/image.h"
 
 namespace d3p::ingest::internal::sim {
 namespace fs = std::filesystem;
 
+// Refuses a FIFO (it would block OpenCV) and an image whose header declares more pixels than
+// d3p decodes (ingest/image.h), before OpenCV reads it.
+static void CheckImageFile(const std::string& path) {
+  base::RequireRegularFile(path);
+  std::ifstream f(path, std::ios::binary);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  CheckCompressedImageSize(bytes.data(), bytes.size(), path);
+}
+
 Image ReadColorFile(const std::string& path) {
+  CheckImageFile(path);
   cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
   if (bgr.empty()) throw std::runtime_error(path + ": cannot read or decode the image");
   Image im;
@@ -29,6 +41,7 @@ Image ReadColorFile(const std::string& path) {
 }
 
 Image DecodeImageBytes(const uint8_t* data, size_t size, const std::string& where) {
+  CheckCompressedImageSize(data, size, where);
   cv::Mat buf(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data));
   cv::Mat m = cv::imdecode(buf, cv::IMREAD_COLOR);
   if (m.empty()) throw std::runtime_error(where + ": cannot decode the image bytes");
@@ -41,6 +54,7 @@ Image DecodeImageBytes(const uint8_t* data, size_t size, const std::string& wher
 
 std::vector<float> ReadDepthPng(const std::string& path, double near_m, double far_m, int* height,
                                 int* width) {
+  CheckImageFile(path);
   cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (m.empty()) throw std::runtime_error(path + ": cannot read or decode the depth PNG");
   if (m.depth() != CV_8U || (m.channels() != 3 && m.channels() != 4))
@@ -227,6 +241,8 @@ std::vector<std::string> ListHdf5Files(const std::string& dir) {
 
 bool LooksLikeHdf5(const std::string& path) {
   static const char kSig[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the read
   std::ifstream f(path, std::ios::binary);
   if (!f) return false;
   char buf[8];

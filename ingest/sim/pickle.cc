@@ -2,6 +2,8 @@
 // documentation of the format (protocols 2-5).
 #include "ingest/sim/pickle.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -9,13 +11,97 @@
 #include <fstream>
 #include <stdexcept>
 #include <unordered_map>
+#include <unordered_set>
+
+#include "base/base.h"
 
 namespace d3p::ingest::internal::pickle {
+
+// Releases a value's children without recursion: a hand-made pickle may nest 300,000 lists (or
+// a truncated one leave such a chain on the machine's stack), and the default member-wise
+// destruction would recurse once per level and overflow the stack. Children this value owns
+// alone are emptied first, so each destructor below runs on a value with no children left.
+Value::~Value() {
+  std::vector<ValuePtr> pending;
+  auto take = [&pending](Value& v) {
+    for (ValuePtr& x : v.items) pending.push_back(std::move(x));
+    v.items.clear();
+    for (auto& [k, x] : v.dict) {
+      pending.push_back(std::move(k));
+      pending.push_back(std::move(x));
+    }
+    v.dict.clear();
+    for (auto& [n, x] : v.attrs) pending.push_back(std::move(x));
+    v.attrs.clear();
+  };
+  take(*this);
+  while (!pending.empty()) {
+    ValuePtr p = std::move(pending.back());
+    pending.pop_back();
+    if (p && p.use_count() == 1) take(*p);
+  }
+}
+
 namespace {
+
+// The n-th child of a container (items, then dict keys and values, then attributes), or null.
+const Value* Child(const Value& v, size_t n) {
+  if (n < v.items.size()) return v.items[n].get();
+  n -= v.items.size();
+  if (n < 2 * v.dict.size()) return (n % 2 ? v.dict[n / 2].second : v.dict[n / 2].first).get();
+  n -= 2 * v.dict.size();
+  if (n < v.attrs.size()) return v.attrs[n].second.get();
+  return nullptr;
+}
+
+// The nesting depth of `root` (a lone value is 1; a list holding it 2), walked without
+// recursion; shared values are visited once and reference cycles (a list holding itself through
+// the memo) are not followed. Returns kMaxDepth + 1 as soon as the depth exceeds kMaxDepth, and
+// -1 for a value that contains itself.
+int NestingDepth(const Value* root) {
+  struct Frame {
+    const Value* v;
+    size_t next;
+    int deepest;  // of the children finished so far
+  };
+  std::unordered_map<const Value*, int> done;
+  std::unordered_set<const Value*> open;
+  std::vector<Frame> path{{root, 0, 0}};
+  open.insert(root);
+  while (!path.empty()) {
+    Frame& f = path.back();
+    if (const Value* c = Child(*f.v, f.next++)) {
+      if (open.count(c)) return -1;  // a reference cycle
+      auto it = done.find(c);
+      if (it != done.end()) {
+        f.deepest = std::max(f.deepest, it->second);
+        continue;
+      }
+      if (path.size() >= static_cast<size_t>(kMaxDepth)) return kMaxDepth + 1;
+      open.insert(c);
+      path.push_back({c, 0, 0});
+      continue;
+    }
+    if (f.next <= f.v->items.size() + 2 * f.v->dict.size() + f.v->attrs.size()) continue;
+    int d = f.deepest + 1;
+    if (d > kMaxDepth) return kMaxDepth + 1;
+    open.erase(f.v);
+    done[f.v] = d;
+    path.pop_back();
+    if (!path.empty()) path.back().deepest = std::max(path.back().deepest, d);
+  }
+  return done[root];
+}
+
+// Every value the machine of this thread made (Load sets it): a pickle can build reference
+// cycles (DUP + APPEND, or the memo), which shared_ptr never frees; when a load fails, Load
+// empties every value still alive, which breaks them.
+thread_local std::vector<std::weak_ptr<Value>>* g_made = nullptr;
 
 ValuePtr Make(Kind k) {
   auto v = std::make_shared<Value>();
   v->kind = k;
+  if (g_made) g_made->push_back(v);
   return v;
 }
 ValuePtr MakeInt(int64_t i) {
@@ -132,6 +218,14 @@ class Machine {
         case 0x95: Bytes(8); break;  // FRAME: framing is transparent here
         case 0x2e: {                 // STOP
           if (stack_.size() != 1) Fail("STOP with " + std::to_string(stack_.size()) + " values");
+          const int depth = NestingDepth(stack_.back().get());
+          if (depth < 0)
+            Fail("a value contains itself (a reference cycle), which this reader does not "
+                 "support");
+          if (depth > kMaxDepth)
+            Fail("values are nested more than " + std::to_string(kMaxDepth) +
+                 " levels deep (the reader's limit; Python's own pickler stops at its "
+                 "recursion limit of 1000)");
           return stack_.back();
         }
         case 0x28: marks_.push_back(stack_.size()); break;  // MARK
@@ -589,14 +683,39 @@ std::vector<double> Array::ToDoubles() const {
 }
 
 ValuePtr Load(const std::vector<uint8_t>& bytes, const std::string& where) {
+  std::vector<std::weak_ptr<Value>> made;
+  struct Registry {
+    std::vector<std::weak_ptr<Value>>* prev;
+    explicit Registry(std::vector<std::weak_ptr<Value>>* m) : prev(g_made) { g_made = m; }
+    ~Registry() { g_made = prev; }
+  } registry(&made);
+  // After a failure (the machine is gone): what is still alive is held by a cycle; empty it.
+  auto break_cycles = [&made] {
+    g_made = nullptr;
+    for (const std::weak_ptr<Value>& w : made)
+      if (ValuePtr v = w.lock()) {
+        std::vector<ValuePtr> items = std::move(v->items);
+        auto dict = std::move(v->dict);
+        auto attrs = std::move(v->attrs);
+        v->items.clear();
+        v->dict.clear();
+        v->attrs.clear();
+      }
+  };
   try {
     return Machine(bytes, where).Run();
   } catch (const std::logic_error& e) {  // a bound our checks missed: still the input's fault
+    break_cycles();
     throw std::runtime_error(where + ": malformed pickle (" + e.what() + ")");
+  } catch (...) {
+    break_cycles();
+    throw;
   }
 }
 
 ValuePtr LoadFile(const std::string& path) {
+  struct stat st;  // a FIFO would block the read; a missing file says "cannot open" below
+  if (::stat(path.c_str(), &st) == 0) base::RequireRegularFile(path);
   std::ifstream f(path, std::ios::binary);
   if (!f) throw std::runtime_error(path + ": cannot open");
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());

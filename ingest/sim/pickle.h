@@ -12,7 +12,9 @@
 // bytes); collections.OrderedDict.
 // Not supported, with an error naming the opcode or callable and its offset: protocols 0/1
 // text opcodes, persistent ids, extension codes, out-of-band buffers, object / structured /
-// complex arrays, any other callable.
+// complex arrays, any other callable, and values nested more than kMaxDepth levels deep
+// (containers in containers: Python's own pickler cannot write deeper than its recursion limit,
+// so a deeper file is hand-made; RLBench demos nest about 5 levels).
 #pragma once
 
 #include <cstdint>
@@ -26,6 +28,9 @@ namespace d3p::ingest::internal::pickle {
 
 struct Value;
 using ValuePtr = std::shared_ptr<Value>;
+
+// The deepest nesting Load accepts (a lone value is 1 level, a list holding it 2).
+constexpr int kMaxDepth = 1000;
 
 // A numpy array: element type, shape, raw little-endian bytes in C order.
 struct Array {
@@ -47,6 +52,13 @@ enum class Kind {
 };
 
 struct Value {
+  Value() = default;
+  Value(const Value&) = default;
+  Value(Value&&) = default;
+  Value& operator=(const Value&) = default;
+  Value& operator=(Value&&) = default;
+  ~Value();  // releases deep chains of children without recursing
+
   Kind kind = Kind::kNone;
   bool b = false;
   int64_t i = 0;

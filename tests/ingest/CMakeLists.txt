@@ -2,7 +2,7 @@
 # Python sqlite3, npm @mcap/core + @foxglove/rosmsg2-serialization) run against it.
 d3p_test(ingest
   SOURCES messages_test.cc sync_test.cc readers_test.cc codec_test.cc image_test.cc
-          mcap_writer_test.cc recording_source_test.cc bench_test.cc
+          mcap_writer_test.cc recording_source_test.cc bench_test.cc hardening_test.cc
   DEPS d3p::ingest ${OpenCV_LIBS} BZip2::BZip2 PkgConfig::ZSTD nlohmann_json::nlohmann_json)
 add_executable(ingest_dump_messages dump_messages.cc)
 target_link_libraries(ingest_dump_messages PRIVATE d3p::ingest nlohmann_json::nlohmann_json)
@@ -23,3 +23,11 @@ add_test(NAME ingest_teleop
                  ${CMAKE_BINARY_DIR}/hdf5-plugins)
 set_tests_properties(ingest_teleop PROPERTIES FIXTURES_REQUIRED ingest_npm
                      LABELS "ingest;judge")
+
+# Hostile invocations of issue 21 against the d3p binary (inputs written by the script).
+add_executable(ingest_write_teleop write_teleop.cc)
+target_link_libraries(ingest_write_teleop PRIVATE d3p::ingest)
+add_test(NAME ingest_cli_hardening
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_hardening.sh $<TARGET_FILE:d3p>
+                 $<TARGET_FILE:ingest_write_teleop> ${CMAKE_BINARY_DIR}/ingest-cli-hardening)
+set_tests_properties(ingest_cli_hardening PROPERTIES LABELS ingest TIMEOUT 300)

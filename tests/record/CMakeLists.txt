@@ -2,7 +2,7 @@
 # small loopback stream; the MCAP writer is ingest's, tested there) and the loopback judge (two
 # processes over DDS; h5py and @mcap/core judge).
 d3p_test(record
-  SOURCES types_test.cc bench_test.cc
+  SOURCES types_test.cc bench_test.cc append_test.cc
   DEPS d3p::record d3p::ingest CycloneDDS::ddsc)
 add_test(NAME record_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loopback.sh $<TARGET_FILE:d3p>

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <fstream>
 
 #include "tests/ingest/sim/test_util.h"
@@ -132,6 +134,74 @@ TEST(PickleErrors, NameWhatIsUnsupported) {
                            "False)"),
               "out-of-band");
   ExpectError(dir / "missing.pkl", "cannot open");
+  // A FIFO is refused, not waited on (opening it would block until a writer comes).
+  std::string fifo = dir / "fifo.pkl";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  ExpectError(fifo, "not a regular file (a FIFO)");
+}
+
+// Nested lists as Python writes them: PROTO 2, `levels` EMPTY_LISTs, then APPENDs inner first.
+std::vector<uint8_t> NestedLists(int levels, bool stop) {
+  std::vector<uint8_t> b = {0x80, 2};
+  b.insert(b.end(), static_cast<size_t>(levels), ']');
+  b.insert(b.end(), static_cast<size_t>(levels - 1), 'a');
+  if (stop) b.push_back('.');
+  return b;
+}
+
+TEST(PickleErrors, DeepNestingIsRefusedNotACrash) {
+  // 300,000 nested lists (600 KB; Python loads it): a clear error naming the file and the limit,
+  // not a stack overflow (in the depth walk or in freeing the chain).
+  TempDir dir;
+  std::string path = dir / "deep.pkl";
+  {
+    std::vector<uint8_t> b = NestedLists(300000, true);
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()),
+                                                static_cast<std::streamsize>(b.size()));
+  }
+  ExpectError(path, "nested more than 1000 levels");
+  // Truncated before STOP: the deep chain is freed when the error unwinds.
+  EXPECT_THROW(Load(NestedLists(300000, false), "cut"), std::runtime_error);
+  // Built outer list first through the memo (each APPEND sees a shallow list): still refused.
+  std::vector<uint8_t> b = {0x80, 2, ']', 0x94};  // list 0, memo 0
+  for (uint32_t k = 1; k < 5000; ++k) {
+    b.push_back(']');     // list k
+    b.push_back(0x94);    // memo k
+    b.push_back('a');     // list k-1 .append(list k)
+    b.push_back(0x30);    // POP list k-1
+    b.push_back(0x6a);    // LONG_BINGET k
+    for (int s = 0; s < 4; ++s) b.push_back(static_cast<uint8_t>(k >> (8 * s)));
+  }
+  b.push_back(0x30);  // POP list 4999
+  b.push_back(0x6a);  // LONG_BINGET 0
+  for (int s = 0; s < 4; ++s) b.push_back(0);
+  b.push_back('.');
+  try {
+    Load(b, "memo");
+    ADD_FAILURE() << "a 5000-level chain loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nested more than"), std::string::npos) << e.what();
+  }
+  // At the limit it loads.
+  ValuePtr ok = Load(NestedLists(kMaxDepth, true), "ok");
+  EXPECT_EQ(ok->kind, Kind::kList);
+}
+
+TEST(PickleErrors, ReferenceCyclesAreRefused) {
+  // A list appended to itself (DUP + APPEND; Python writes it with the memo): refused, and the
+  // cycle is freed (the fuzz target runs under LeakSanitizer).
+  for (const std::vector<uint8_t>& b :
+       {std::vector<uint8_t>{0x80, 2, ']', 0x32, 'a', '.'},
+        std::vector<uint8_t>{0x80, 2, ']', 0x94, 0x68, 0, 'a', '.'}}) {
+    try {
+      Load(b, "cycle");
+      ADD_FAILURE() << "a list holding itself loaded";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("cycle"), std::string::npos) << e.what();
+    }
+  }
+  // A cycle, then no STOP: truncated, and the cycle freed all the same.
+  EXPECT_THROW(Load({0x80, 2, ']', 0x32, 'a', 0x30}, "cut"), std::runtime_error);
 }
 
 TEST(PickleErrors, GarbageNeverCrashes) {
