@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -32,12 +33,53 @@ void WriteText(const std::string& path, const std::string& text) {
   if (!f) throw std::runtime_error(path + ": write failed (disk full?)");
 }
 
+// A bundle's text file (bundle.json, config.yaml): a regular file of at most kMaxBundleText
+// bytes, read whole.
 std::string ReadText(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw std::runtime_error(path + ": cannot read (not a d3p bundle?)");
+  base::RequireRegularFile(path);  // a FIFO would block
+  const uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw std::runtime_error(path + ": cannot read: " + ec.message());
+  if (size > kMaxBundleText)
+    throw std::runtime_error(path + ": " + std::to_string(size) + " bytes, more than a bundle's " +
+                             std::to_string(kMaxBundleText >> 20) + " MiB limit");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw std::runtime_error(path + ": cannot read (not a d3p bundle?)");
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
+  std::string text(size, '\0');
+  f.read(text.data(), static_cast<std::streamsize>(size));
+  if (static_cast<uintmax_t>(f.gcount()) != size)
+    throw std::runtime_error(path + ": read error (changed while reading?)");
+  return text;
+}
+
+// A file name from bundle.json: relative, and inside the bundle folder even after resolving
+// symbolic links (never "../..", never absolute).
+std::string MemberFile(const std::string& bundle, const std::string& name,
+                       const std::string& where, const std::string& key) {
+  const fs::path rel(name);
+  bool escapes = name.empty() || rel.is_absolute() || rel.has_root_name() ||
+                 rel.has_root_directory();
+  for (const auto& part : rel)
+    if (part == "..") escapes = true;
+  if (!escapes) {
+    std::error_code ec1, ec2;
+    const fs::path root = fs::weakly_canonical(fs::absolute(bundle), ec1);
+    const fs::path file = fs::weakly_canonical(fs::absolute(fs::path(bundle) / rel), ec2);
+    if (ec1 || ec2) {
+      escapes = true;
+    } else {
+      auto r = root.begin();
+      auto f = file.begin();
+      for (; r != root.end() && f != file.end() && *r == *f; ++r, ++f) {
+      }
+      escapes = r != root.end() || f == file.end();
+    }
+  }
+  if (escapes)
+    throw std::runtime_error(where + ": " + key + " '" + name.substr(0, 200) +
+                             "' is not a file inside the bundle folder");
+  return (fs::path(bundle) / rel).string();
 }
 
 std::string Shape(const std::vector<int64_t>& s) {
@@ -100,21 +142,32 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   b.train_step = Field<int64_t>(prov, "train_step", where + " provenance");
   const auto w = Field<nlohmann::json>(j, "weights", where);
   b.parameters = Field<int64_t>(w, "values", where + " weights");
+  if (w.contains("file"))
+    b.weights_file = Field<std::string>(w, "file", where + " weights");
+  MemberFile(bundle, b.weights_file, where, "weights.file");
+  if (j.contains("config")) b.config_file = Field<std::string>(j, "config", where);
+  const std::string config_path = MemberFile(bundle, b.config_file, where, "config");
   if (j.contains("onnx"))
-    for (const char* k : {"encoder", "denoiser"})
+    for (const char* k : {"encoder", "denoiser"}) {
       b.onnx.push_back(Field<std::string>(j["onnx"], k, where + " onnx"));
+      MemberFile(bundle, b.onnx.back(), where, std::string("onnx.") + k);
+    }
   if (b.system != "dual" && b.system != "fused" && b.system != "visual")
     throw std::runtime_error(where + ": system '" + b.system + "' is not dual, fused or visual");
   if (b.cameras.empty()) throw std::runtime_error(where + ": no cameras");
-  auto positive = [&](const char* k, int v) {
-    if (v < 1) throw std::runtime_error(where + ": " + k + " is " + std::to_string(v));
+  auto positive = [&](const char* k, int v, int most) {
+    if (v < 1 || v > most)
+      throw std::runtime_error(where + ": " + k + " is " + std::to_string(v) + ", expected 1.." +
+                               std::to_string(most));
   };
-  positive("image_size", b.image_size);
-  positive("qpos_dim", b.qpos_dim);
-  positive("action_dim", b.action_dim);
-  positive("horizon", b.horizon);
-  positive("chunk", b.chunk);
-  positive("diffusion_steps", b.diffusion_steps);
+  positive("image_size", b.image_size, kMaxBundleImageSize);
+  positive("qpos_dim", b.qpos_dim, kMaxBundleDim);
+  positive("action_dim", b.action_dim, kMaxBundleDim);
+  positive("horizon", b.horizon, kMaxBundleChunk);
+  positive("chunk", b.chunk, kMaxBundleChunk);
+  positive("diffusion_steps", b.diffusion_steps, kMaxBundleDiffusionSteps);
+  if (b.parameters < 1)
+    throw std::runtime_error(where + ": weights.values is " + std::to_string(b.parameters));
   if (b.horizon > b.chunk)
     throw std::runtime_error(where + ": horizon " + std::to_string(b.horizon) +
                              " exceeds chunk " + std::to_string(b.chunk));
@@ -129,11 +182,16 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   sized("qpos.range", b.qpos_range, b.qpos_dim);
   sized("action.center", b.action_center, b.action_dim);
   sized("action.range", b.action_range, b.action_dim);
-  for (float r : b.action_range)
-    if (r == 0) throw std::runtime_error(where + ": normalization action.range has a zero");
-  for (float r : b.qpos_range)
-    if (r == 0) throw std::runtime_error(where + ": normalization qpos.range has a zero");
-  b.config_yaml = ReadText((fs::path(bundle) / kConfig).string());
+  // x_n = (x - center) / range: a range <= 0 flips or blows up the actions.
+  auto ranges = [&](const char* k, const std::vector<float>& v) {
+    for (size_t d = 0; d < v.size(); ++d)
+      if (!(v[d] > 0))
+        throw std::runtime_error(where + ": normalization " + k + " of dim " + std::to_string(d) +
+                                 " is " + std::to_string(v[d]) + ", must be > 0");
+  };
+  ranges("qpos.range", b.qpos_range);
+  ranges("action.range", b.action_range);
+  b.config_yaml = ReadText(config_path);
   return b;
 }
 
@@ -159,11 +217,36 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
   lb.info = ReadBundleInfo(bundle);
   const std::string cfg_path = (fs::path(bundle) / kConfig).string();
   train::ApplyYaml(lb.info.config_yaml, cfg_path, &lb.config);
-  if (lb.config.cameras != lb.info.cameras || lb.config.image_size != lb.info.image_size ||
-      lb.config.diffusion_steps != lb.info.diffusion_steps || model::Name(lb.config.branches) != lb.info.system)
-    throw std::runtime_error(cfg_path + ": cameras, image_size, diffusion_steps or branches "
-                             "disagree with bundle.json");
-  const std::string wpath = (fs::path(bundle) / kWeights).string();
+  try {
+    train::ValidateConfig(lb.config);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(cfg_path + ": " + e.what());
+  }
+  const BundleInfo& b = lb.info;
+  const std::string json_path = (fs::path(bundle) / kJson).string();
+  auto disagree = [&](const std::string& key, const std::string& in_json,
+                      const std::string& in_config) {
+    throw std::runtime_error(json_path + ": " + key + " " + in_json + " disagrees with " +
+                             cfg_path + " (" + in_config + ")");
+  };
+  if (lb.config.cameras != b.cameras) disagree("cameras", "", "another camera list");
+  if (lb.config.image_size != b.image_size)
+    disagree("image_size", std::to_string(b.image_size), std::to_string(lb.config.image_size));
+  if (lb.config.diffusion_steps != b.diffusion_steps)
+    disagree("diffusion_steps", std::to_string(b.diffusion_steps),
+             std::to_string(lb.config.diffusion_steps));
+  if (model::Name(lb.config.branches) != b.system)
+    disagree("system", "'" + b.system + "'",
+             "branches '" + std::string(model::Name(lb.config.branches)) + "'");
+  if (lb.config.qpos_dim > 0 && lb.config.qpos_dim != b.qpos_dim)
+    disagree("qpos_dim", std::to_string(b.qpos_dim), std::to_string(lb.config.qpos_dim));
+  if (lb.config.action_dim > 0 && lb.config.action_dim != b.action_dim)
+    disagree("action_dim", std::to_string(b.action_dim), std::to_string(lb.config.action_dim));
+  const int levels = 1 << (static_cast<int>(lb.config.down_dims.size()) - 1);
+  if (b.chunk % levels != 0)
+    disagree("chunk", std::to_string(b.chunk),
+             "its UNet's down_dims need a multiple of " + std::to_string(levels));
+  const std::string wpath = (fs::path(bundle) / b.weights_file).string();
   std::map<std::string, std::string> meta;
   std::vector<Tensor> file = ReadSafetensors(wpath, &meta);
   if (meta["format"] != "d3p-bundle-weights")
@@ -198,6 +281,12 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
         throw std::runtime_error(wpath + ": tensor '" + t.name + "' is not part of the config's "
                                  "model (weights from another architecture?)");
   }
+  int64_t values = 0;
+  for (const Tensor& t : file) values += static_cast<int64_t>(t.data.size() / 4);
+  if (values != b.parameters)
+    throw std::runtime_error(json_path + ": weights.values " + std::to_string(b.parameters) +
+                             " disagrees with " + wpath + " (" + std::to_string(values) +
+                             " values)");
   lb.model->to(device);
   lb.model->eval();
   return lb;
@@ -252,6 +341,26 @@ ExportResult ExportBundle(const ExportOptions& o) {
   if (o.out.empty()) throw std::invalid_argument("export: no output bundle given (-o)");
   if (o.horizon < 0) throw std::invalid_argument("--horizon must be >= 1");
   const fs::path out(o.out);
+  // The output is never the run: not its folder, not its checkpoint, not a folder holding it
+  // (the bundle replaces OUT as a whole).
+  const std::string ckpt = fs::is_directory(o.run) ? (fs::path(o.run) / "checkpoint.pt").string()
+                                                   : o.run;
+  {
+    std::error_code ec1, ec2;
+    const fs::path run_abs = fs::weakly_canonical(fs::absolute(o.run), ec1);
+    const fs::path out_abs = fs::weakly_canonical(fs::absolute(out), ec2);
+    bool inside = !ec1 && !ec2;
+    if (inside) {
+      auto a = out_abs.begin();
+      auto r = run_abs.begin();
+      for (; a != out_abs.end() && r != run_abs.end() && *a == *r; ++a, ++r) {
+      }
+      inside = a == out_abs.end() || (std::next(a) == out_abs.end() && a->empty());
+    }
+    if (base::SameFile(o.out, o.run) || base::SameFile(o.out, ckpt) || inside)
+      throw std::invalid_argument(o.out + ": is (or holds) the run being exported (" + o.run +
+                                  "); write the bundle to another folder");
+  }
   if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
     throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
   internal::LoadedRun run = internal::LoadRun(o.run);

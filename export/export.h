@@ -45,6 +45,12 @@ Aggregation ParseAggregation(const std::string& name);
 
 // The bundle layout version this build writes and the newest it reads.
 inline constexpr int kBundleFormatVersion = 1;
+// Limits of a bundle a reader accepts (docs/export.md): bundle.json and config.yaml at most
+// 16 MiB each; image_size as train's config (<= 1024); qpos_dim, action_dim <= 1024; chunk (and
+// so horizon) <= 1024; diffusion_steps <= 10000.
+inline constexpr uintmax_t kMaxBundleText = uintmax_t(16) << 20;
+inline constexpr int kMaxBundleImageSize = 1024, kMaxBundleDim = 1024, kMaxBundleChunk = 1024,
+                     kMaxBundleDiffusionSteps = 10000;
 
 // What a bundle says about itself (BUNDLE/bundle.json).
 struct BundleInfo {
@@ -67,12 +73,15 @@ struct BundleInfo {
   std::string dataset_fingerprint;   // train's fingerprint of that dataset
   int64_t train_step = 0;            // optimizer steps of the exported checkpoint
   int64_t parameters = 0;            // values in the weight file
+  std::string weights_file = "weights.safetensors";  // weights.file, inside the bundle folder
+  std::string config_file = "config.yaml";           // config, inside the bundle folder
   std::vector<std::string> onnx;     // ONNX files in the bundle (empty without --onnx)
 };
 
 // Reads and checks BUNDLE/bundle.json. Throws std::runtime_error "BUNDLE/bundle.json: ..."
-// for a missing or malformed file, another format, a newer format version, or inconsistent
-// fields (dims vs normaliser lengths, ...).
+// for a missing or malformed file, another format, a newer format version, inconsistent
+// fields (dims vs normaliser lengths, a range <= 0, ...), a value past the limits above, or a
+// file name (weights.file, config, onnx) that is absolute or leaves the bundle folder.
 BundleInfo ReadBundleInfo(const std::string& bundle);
 
 struct ExportOptions {

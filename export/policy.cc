@@ -40,6 +40,19 @@ std::vector<float> ToVector(const torch::Tensor& t) {
 std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   auto p = std::make_unique<Policy::Impl>();
   const BundleInfo& info = b.info;
+  // A bad value is an error naming the option, never a silent fall-back to the default (0 and
+  // -1 are the documented "the bundle's" / "the authors'" values, nothing below them).
+  auto at_least = [](const char* key, long long v, long long lo, const char* zero) {
+    if (v < lo)
+      throw std::invalid_argument(std::string(key) + " " + std::to_string(v) + ": must be >= " +
+                                  std::to_string(lo) + zero);
+  };
+  at_least("sampling_steps (--steps)", o.sampling_steps, 0, " (0 = the trained K)");
+  at_least("horizon (--horizon)", o.horizon, 0, " (0 = the bundle's h)");
+  at_least("smooth_window (--smooth-window)", o.smooth_window, -1,
+           " (-1 = the authors' h/2+1, 0 = off)");
+  at_least("smooth_order (--smooth-order)", o.smooth_order, 0, "");
+  at_least("threads (--threads)", o.threads, 0, " (0 = torch's default)");
   p->o = o;
   if (o.device == model::Device::kCuda) {
     if (!torch::cuda::is_available())

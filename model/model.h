@@ -204,9 +204,15 @@ void WriteTensorFile(const std::vector<std::pair<std::string, torch::Tensor>>& t
 // Writes PATH.partial, fsyncs, renames over PATH.
 void SaveCheckpoint(const std::string& path, Policy& model, Policy& ema,
                     torch::optim::Optimizer& optim, const RunState& state);
+// checkpoint.pt is a zip archive (members stored, as LibTorch and PyTorch write them). Checks
+// the end records and every member against the central directory: the local header, the bounds
+// and the CRC-32 of its data. Throws std::runtime_error, one line naming the path (and the
+// member). ReadCheckpointState and LoadCheckpoint call it before LibTorch reads the file.
+void VerifyCheckpoint(const std::string& path);
 // Reads the state JSON only. Throws std::runtime_error naming the path.
 RunState ReadCheckpointState(const std::string& path);
-// Loads weights (and the optimizer state when `optim` is not null) into built modules.
+// Loads weights (and the optimizer state when `optim` is not null) into built modules. Throws
+// std::runtime_error, one line naming the path.
 void LoadCheckpoint(const std::string& path, Policy& model, Policy& ema,
                     torch::optim::Optimizer* optim);
 

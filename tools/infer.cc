@@ -20,7 +20,8 @@ void AddInferCommand(CLI::App& app) {
   cmd->add_option("--plot", o->plot, "write a PNG (recorded gray; executed blue = visual, "
                                      "orange = fused; last panel: test-time losses)");
   AddPolicyFlags(cmd, &o->policy);
-  cmd->add_option("--seed", o->policy.seed, "noise seed");
+  // CLI11 reads "-1" into an unsigned seed as 2^64-1: refuse it.
+  cmd->add_option("--seed", o->policy.seed, "noise seed (>= 0)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", *json, "print everything as JSON (per-frame arrays included)");
   cmd->callback([o, json] {
     const export_::ReplayResult r = export_::Replay(*o);

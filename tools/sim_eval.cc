@@ -57,7 +57,9 @@ void AddSimEvalCommand(CLI::App& sim) {
       ->default_val("open_drawer")->check(CLI::IsMember(sim::TaskNames()));
   cmd->add_option("-n,--episodes", o->eval.episodes, "episodes")->default_val(40)
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", o->eval.seed, "seed of episode 0")->default_val(1000);
+  cmd->add_option("--seed", o->eval.seed, "seed of episode 0 (>= 0)")
+      ->default_val(1000)
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--init", o->init, "fixed (home pose) | random (+-10 deg per joint, as the paper)")
       ->default_val("fixed")->check(CLI::IsMember({"fixed", "random"}));
   AddPolicyFlags(cmd, &o->policy);

@@ -11,9 +11,9 @@ namespace d3p::tools {
 void AddTrainCommand(CLI::App& app) {
   struct Opts {
     std::string config, preset, data, out, device;
-    int64_t steps = -1;
-    int batch = -1;
-    int64_t seed = -1;
+    int64_t steps = 0;
+    int batch = 0;
+    int64_t seed = 0;
     bool resume = false, auto_resume = false, json = false, count = false;
     double dist_timeout = 90, bucket_mb = 25;
     std::vector<std::string> sets;
@@ -21,8 +21,8 @@ void AddTrainCommand(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand(
       "train", "Train a D3P policy (or a baseline system of the paper's tables) on a d3p "
-               "dataset. Config = --preset (configs/NAME.yaml), then --config, then --set "
-               "KEY=VALUE and the flags below. Writes OUT/checkpoint.pt, config.yaml, log.jsonl, "
+               "dataset. Config = --preset (configs/NAME.yaml, built in), then --config, then "
+               "--set KEY=VALUE and the flags below. Writes OUT/checkpoint.pt, config.yaml, log.jsonl, "
                "curves.png. Presets: " +
                    [] {
                      std::string s;
@@ -34,9 +34,12 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--preset", o->preset, "preset name (tiny, paper, authors, dp_star, ...)");
   cmd->add_option("--data", o->data, "d3p dataset .h5");
   cmd->add_option("--out", o->out, "run folder");
-  cmd->add_option("--steps", o->steps, "total optimizer steps");
-  cmd->add_option("--batch-size", o->batch, "batch size");
-  cmd->add_option("--seed", o->seed, "seed of weights, sampler, augmentation and noise");
+  // Given or not is the option's count (no sentinel value): a given value, however bad, reaches
+  // ValidateConfig, which names the key.
+  CLI::Option* steps = cmd->add_option("--steps", o->steps, "total optimizer steps (>= 1)");
+  CLI::Option* batch = cmd->add_option("--batch-size", o->batch, "batch size (>= 1)");
+  CLI::Option* seed =
+      cmd->add_option("--seed", o->seed, "seed of weights, sampler, augmentation and noise (>= 0)");
   cmd->add_option("--device", o->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
   cmd->add_flag("--resume", o->resume, "continue OUT/checkpoint.pt exactly");
@@ -52,7 +55,7 @@ void AddTrainCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
   cmd->add_flag("--json", o->json, "print the summary as JSON");
-  cmd->callback([o] {
+  cmd->callback([o, steps, batch, seed] {
     train::TrainConfig c;
     if (!o->preset.empty()) c = train::LoadPreset(o->preset);
     if (!o->config.empty()) train::ApplyYamlFile(o->config, &c);
@@ -65,9 +68,14 @@ void AddTrainCommand(CLI::App& app) {
     if (!o->data.empty()) c.data = o->data;
     if (!o->out.empty()) c.out = o->out;
     if (!o->device.empty()) c.device = model::ParseDevice(o->device);
-    if (o->steps >= 0) c.steps = o->steps;
-    if (o->batch >= 0) c.batch_size = o->batch;
-    if (o->seed >= 0) c.seed = static_cast<uint64_t>(o->seed);
+    if (steps->count()) c.steps = o->steps;
+    if (batch->count()) c.batch_size = o->batch;
+    if (seed->count()) {
+      if (o->seed < 0)
+        throw std::invalid_argument("--seed " + std::to_string(o->seed) +
+                                    ": config key 'seed' must be >= 0");
+      c.seed = static_cast<uint64_t>(o->seed);
+    }  // steps and batch size: ValidateConfig (CountParameters, Train) names the key
     if (o->count) {
       model::ParameterCount pc = train::CountParameters(c);
       if (o->json) {

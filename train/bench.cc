@@ -280,6 +280,10 @@ BenchResult Bench(const BenchOptions& o) {
   if (o.presets.empty()) throw std::invalid_argument("bench train: no presets");
   if (o.batch_size < 1 || o.steps < 1 || o.warmup < 0 || o.repeats < 1)
     throw std::invalid_argument("bench train: batch size, steps and repeats must be >= 1");
+  if (o.threads < 0 || o.data_steps < 1)
+    throw std::invalid_argument("bench train: --threads must be >= 0 (0 = all cores) and "
+                                "--data-steps >= 1, got " + std::to_string(o.threads) + " and " +
+                                std::to_string(o.data_steps));
   if (o.world > 0) return BenchWorlds(o);
   BenchResult result;
   for (const auto& name : o.presets) {

@@ -2,13 +2,16 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "base/base.h"
 #include "train/train.h"
@@ -199,6 +202,19 @@ void NonNegative(const std::string& key, double v) {
                                 std::to_string(v));
 }
 
+// Upper bounds of ValidateConfig (docs/train.md lists them).
+constexpr double kMaxImageSize = 1024, kMaxBatchSize = 4096, kMaxDiffusionSteps = 10000,
+                 kMaxSteps = 1e9, kMaxWidth = 8192, kMaxBlocks = 64, kMaxKernel = 63,
+                 kMaxDim = 1024, kMaxWorkers = 256, kMaxPrefetch = 1024;
+constexpr size_t kMaxCameras = 16, kMaxLevels = 8;
+
+void AtMost(const std::string& key, double v, double most) {
+  if (v > most)
+    throw std::invalid_argument("config key '" + key + "': must be <= " +
+                                std::to_string(static_cast<long long>(most)) + ", got " +
+                                std::to_string(static_cast<long long>(v)));
+}
+
 }  // namespace
 }  // namespace internal
 
@@ -211,20 +227,78 @@ NormGuard ParseNormGuard(const std::string& name) {
   return base::ParseName(name, "norm_guard", kNormGuards);
 }
 
+namespace internal {
+// configs/*.yaml, compiled into the library (presets_gen.cc, from train/presets.cc.in): a
+// binary copied or installed anywhere has them. Name (file stem) -> YAML text, sorted by name.
+const std::vector<std::pair<std::string, std::string>>& PresetFiles();
+}  // namespace internal
+
+namespace {
+
+// A preset is a plain name (letters, digits, '_', '-'): never a path.
+void CheckPresetName(const std::string& name, const std::string& origin) {
+  const bool plain = !name.empty() && name.size() <= 64 &&
+                     std::all_of(name.begin(), name.end(), [](char ch) {
+                       return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' ||
+                              ch == '-';
+                     });
+  if (!plain) {
+    std::string list;
+    for (const auto& n : PresetNames()) list += " " + n;
+    throw std::invalid_argument(origin + "preset '" + name + "': not a preset name (letters, "
+                                "digits, '_' and '-' only, no paths; have:" + list + ")");
+  }
+}
+
+// The YAML of preset `name` and the origin its errors name: $D3P_CONFIG_DIR/NAME.yaml when the
+// variable is set, else the built-in copy of configs/NAME.yaml.
+std::pair<std::string, std::string> PresetText(const std::string& name,
+                                               const std::string& origin) {
+  CheckPresetName(name, origin);
+  auto unknown = [&](const std::string& where) {
+    std::string list;
+    for (const auto& n : PresetNames()) list += " " + n;
+    return std::invalid_argument(origin + "unknown preset '" + name + "' (" + where +
+                                 "; have:" + list + ")");
+  };
+  const std::string dir = ConfigDir();
+  if (!dir.empty()) {
+    const std::string path = dir + "/" + name + ".yaml";
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw unknown(path + " missing ($D3P_CONFIG_DIR)");
+    base::RequireRegularFile(path);
+    std::ifstream f(path);
+    if (!f) throw std::runtime_error(path + ": cannot read config file");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return {ss.str(), path};
+  }
+  for (const auto& [n, text] : internal::PresetFiles())
+    if (n == name) return {text, "preset " + name + " (configs/" + name + ".yaml, built in)"};
+  throw unknown("not a built-in preset");
+}
+
+// Preset chains ("preset: X" inside a preset) deeper than this are a cycle.
+constexpr int kMaxPresetDepth = 8;
+thread_local int preset_depth = 0;
+
+}  // namespace
+
 std::string ConfigDir() {
-  if (const char* env = std::getenv("D3P_CONFIG_DIR")) return env;
-#ifdef D3P_SOURCE_DIR
-  return std::string(D3P_SOURCE_DIR) + "/configs";
-#else
-  return "configs";
-#endif
+  const char* env = std::getenv("D3P_CONFIG_DIR");
+  return env && *env ? env : "";
 }
 
 std::vector<std::string> PresetNames() {
   std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(ConfigDir(), ec))
-    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+  const std::string dir = ConfigDir();
+  if (dir.empty()) {
+    for (const auto& [n, text] : internal::PresetFiles()) names.push_back(n);
+  } else {
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+      if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+  }
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -238,12 +312,33 @@ void ApplyYaml(const std::string& text, const std::string& origin, TrainConfig* 
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) throw std::invalid_argument(origin + ": expected a mapping of config keys");
+  // yaml-cpp keeps both entries of a key given twice (and root[key] finds the first): refuse.
+  std::set<std::string> seen;
+  for (const auto& kv : root) {
+    if (!kv.first.IsScalar())
+      throw std::invalid_argument(origin + ": a config key must be a name, got '" +
+                                  YAML::Dump(kv.first) + "'");
+    const std::string key = kv.first.Scalar();
+    if (!seen.insert(key).second)
+      throw std::invalid_argument(origin + ": key '" + key + "' is given twice");
+  }
   if (root["preset"]) {
     const std::string name = internal::As<std::string>(root["preset"], origin, "preset", "a name");
-    ApplyYamlFile(ConfigDir() + "/" + name + ".yaml", config);
+    if (preset_depth >= kMaxPresetDepth)
+      throw std::invalid_argument(origin + ": key 'preset': presets nest deeper than " +
+                                  std::to_string(kMaxPresetDepth) + " (a cycle?)");
+    const auto [yaml, where] = PresetText(name, origin + ": key 'preset': ");
+    ++preset_depth;
+    try {
+      ApplyYaml(yaml, where, config);
+    } catch (...) {
+      --preset_depth;
+      throw;
+    }
+    --preset_depth;
   }
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = kv.first.Scalar();
     if (key == "preset") continue;
     const internal::Field* field = nullptr;
     for (const auto& f : internal::Fields())
@@ -254,6 +349,7 @@ void ApplyYaml(const std::string& text, const std::string& origin, TrainConfig* 
 }
 
 void ApplyYamlFile(const std::string& path, TrainConfig* config) {
+  base::RequireRegularFile(path);  // a FIFO would block
   std::ifstream f(path);
   if (!f) throw std::runtime_error(path + ": cannot read config file");
   std::stringstream ss;
@@ -263,14 +359,8 @@ void ApplyYamlFile(const std::string& path, TrainConfig* config) {
 
 TrainConfig LoadPreset(const std::string& name) {
   TrainConfig c;
-  const std::string path = ConfigDir() + "/" + name + ".yaml";
-  if (!std::filesystem::exists(path)) {
-    std::string list;
-    for (const auto& n : PresetNames()) list += " " + n;
-    throw std::invalid_argument("unknown preset '" + name + "' (" + path + " missing; have:" +
-                                list + ")");
-  }
-  ApplyYamlFile(path, &c);
+  const auto [yaml, where] = PresetText(name, "");
+  ApplyYaml(yaml, where, &c);
   return c;
 }
 
@@ -310,6 +400,40 @@ void ValidateConfig(const TrainConfig& c) {
                       {"val_batches", c.val_batches}, {"latent_blocks", c.latent_blocks},
                       {"qpos_dim", c.qpos_dim}, {"action_dim", c.action_dim}})
     NonNegative(k, v);
+  // Sanity bounds (docs/train.md, "Limits"): far above any preset, low enough that a typo
+  // cannot ask for terabytes.
+  for (auto [k, v, most] : {std::tuple<const char*, double, double>{"image_size", c.image_size,
+                                                                    kMaxImageSize},
+                            {"batch_size", c.batch_size, kMaxBatchSize},
+                            {"diffusion_steps", c.diffusion_steps, kMaxDiffusionSteps},
+                            {"steps", double(c.steps), kMaxSteps},
+                            {"warmup_steps", double(c.warmup_steps), kMaxSteps},
+                            {"schedule_steps", double(c.schedule_steps), kMaxSteps},
+                            {"resnet_width", c.resnet_width, kMaxWidth},
+                            {"gn_group_channels", c.gn_group_channels, kMaxWidth},
+                            {"keypoints", c.keypoints, kMaxWidth},
+                            {"feature_dim", c.feature_dim, kMaxWidth},
+                            {"fused_dim", c.fused_dim, kMaxWidth},
+                            {"latent_hidden", c.latent_hidden, kMaxWidth},
+                            {"latent_dim", c.latent_dim, kMaxWidth},
+                            {"latent_blocks", c.latent_blocks, kMaxBlocks},
+                            {"time_embed_dim", c.time_embed_dim, kMaxWidth},
+                            {"n_groups", c.n_groups, kMaxWidth},
+                            {"kernel_size", c.kernel_size, kMaxKernel},
+                            {"qpos_dim", c.qpos_dim, kMaxDim},
+                            {"action_dim", c.action_dim, kMaxDim},
+                            {"workers", c.workers, kMaxWorkers},
+                            {"prefetch", c.prefetch, kMaxPrefetch},
+                            {"threads", c.threads, kMaxWorkers},
+                            {"val_batches", c.val_batches, kMaxSteps}})
+    AtMost(k, v, most);
+  if (c.cameras.size() > kMaxCameras)
+    throw std::invalid_argument("config key 'cameras': at most " + std::to_string(kMaxCameras) +
+                                " cameras, got " + std::to_string(c.cameras.size()));
+  if (c.down_dims.size() > kMaxLevels)
+    throw std::invalid_argument("config key 'down_dims': at most " + std::to_string(kMaxLevels) +
+                                " levels, got " + std::to_string(c.down_dims.size()));
+  for (int d : c.down_dims) AtMost("down_dims", d, kMaxWidth);
   if (c.mu > 1) throw std::invalid_argument("config key 'mu': must be in [0, 1]");
   if (c.switch_prob < 0 || c.switch_prob > 1)
     throw std::invalid_argument("config key 'switch_prob': must be in [0, 1]");

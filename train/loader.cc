@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -101,15 +102,41 @@ DataSource OpenData(const TrainConfig& c) {
   const auto* train_ids = FindSplit(info, c.train_split);
   dataset::ReaderOptions ro;
   if (train_ids) {
+    // An empty episode list means "every episode" to the reader: an empty split would train on
+    // all of them, val included.
+    if (train_ids->empty())
+      throw std::invalid_argument(c.data + ": split '" + c.train_split +
+                                  "' (config key 'train_split') is empty: no episodes to train on");
     ro.episodes = *train_ids;
   } else if (!info.splits.empty()) {
     throw std::invalid_argument(c.data + ": no split '" + c.train_split +
                                 "' (config key 'train_split')");
   }
+  const auto* val_ids = FindSplit(info, c.val_split);
+  if (train_ids && val_ids && c.val_split != c.train_split) {
+    const std::set<int64_t> train_set(train_ids->begin(), train_ids->end());
+    std::set<int64_t> shared;
+    for (int64_t e : *val_ids)
+      if (train_set.count(e)) shared.insert(e);
+    if (!shared.empty()) {
+      std::string list;
+      int shown = 0;
+      for (int64_t e : shared) {
+        if (shown++ == 10) {
+          list += " ...";
+          break;
+        }
+        list += " " + std::to_string(e);
+      }
+      throw std::invalid_argument(c.data + ": splits '" + c.train_split + "' and '" +
+                                  c.val_split + "' share " + std::to_string(shared.size()) +
+                                  " episode(s):" + list + " (d3p split rewrites them)");
+    }
+  }
   src.train = std::make_unique<dataset::Reader>(c.data, ro);
   if (src.train->num_windows() == 0)
     throw std::invalid_argument(c.data + ": split '" + c.train_split + "' has no windows");
-  if (const auto* val_ids = FindSplit(info, c.val_split); val_ids && !val_ids->empty()) {
+  if (val_ids && !val_ids->empty()) {
     dataset::ReaderOptions vo;
     vo.episodes = *val_ids;
     src.val = std::make_unique<dataset::Reader>(c.data, vo);

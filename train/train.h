@@ -63,9 +63,11 @@ struct TrainConfig : model::ModelConfig {
   int val_batches = 8;           // 0 = the whole val split
 };
 
-// The preset names in configs/ ("tiny", "paper", "authors", "dp_star", ...).
+// The preset names ("tiny", "paper", "authors", "dp_star", ...): the configs/*.yaml compiled
+// into the library, or the *.yaml of $D3P_CONFIG_DIR when that is set.
 std::vector<std::string> PresetNames();
-// The folder with the preset YAML files (configs/ of the source tree, or $D3P_CONFIG_DIR).
+// $D3P_CONFIG_DIR: a folder whose NAME.yaml files replace the built-in presets; "" when unset
+// (the built-in copies of configs/, so a copied or installed binary has them).
 std::string ConfigDir();
 // Applies YAML text onto `config`. A key "preset: NAME" first loads that preset. Throws
 // std::invalid_argument naming `origin`, the key and the value for an unknown key, a wrong type
@@ -73,7 +75,9 @@ std::string ConfigDir();
 void ApplyYaml(const std::string& yaml_text, const std::string& origin, TrainConfig* config);
 // Reads a YAML file onto `config` (throws std::runtime_error when it cannot be read).
 void ApplyYamlFile(const std::string& path, TrainConfig* config);
-// Loads configs/NAME.yaml onto a default config.
+// Loads preset NAME (configs/NAME.yaml, built in; see PresetNames) onto a default config. NAME
+// is a plain name (letters, digits, '_', '-'), never a path. A key given twice in any YAML is an
+// error naming the key and the origin.
 TrainConfig LoadPreset(const std::string& name);
 // Checks cross-field consistency; throws std::invalid_argument naming the key.
 void ValidateConfig(const TrainConfig& config);

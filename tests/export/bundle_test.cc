@@ -2,9 +2,12 @@
 // loaded weights equal the run's EMA weights, and damaged bundles fail with clear errors.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -199,6 +202,98 @@ TEST(Bundle, ShapesThatDisagreeWithTheConfigNameTheTensor) {
                    "model needs [48, 32]"),
             std::string::npos)
       << e;
+}
+
+// Issue 21: bundle.json fields past their limits, disagreeing with config.yaml or the weights,
+// ranges <= 0, file names outside the bundle, a huge or non-regular bundle.json.
+TEST(Bundle, HostileBundleJsonIsRefusedNamingTheField) {
+  const std::string b = CopyBundle("hostile");
+  const auto good = nlohmann::json::parse(Slurp(b + "/bundle.json"));
+  auto expect = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& want) {
+    nlohmann::json j = good;
+    edit(j);
+    std::ofstream(b + "/bundle.json", std::ios::trunc) << j.dump();
+    const std::string e = ErrorOf([&] { Policy p(b); });
+    EXPECT_NE(e.find(want), std::string::npos) << want << "\n" << e;
+    EXPECT_NE(e.find(b), std::string::npos) << e;
+  };
+  expect([](auto& j) { j["chunk"] = 100000000; }, "chunk is 100000000, expected 1..1024");
+  expect([](auto& j) { j["chunk"] = 18; }, "chunk 18 disagrees with");  // UNet needs 4 | l
+  expect([](auto& j) { j["horizon"] = 20; }, "horizon 20 exceeds chunk 16");
+  expect([](auto& j) { j["diffusion_steps"] = 31; }, "diffusion_steps 31 disagrees with");
+  expect([](auto& j) { j["image_size"] = 1000000; }, "image_size is 1000000, expected 1..1024");
+  expect([](auto& j) { j["qpos_dim"] = 100000000; }, "qpos_dim is 100000000, expected 1..1024");
+  expect(
+      [](auto& j) {
+        j["qpos_dim"] = 9;
+        j["normalization"]["qpos"]["center"].push_back(0.0);
+        j["normalization"]["qpos"]["range"].push_back(1.0);
+      },
+      "has shape");  // the weights were built for 8
+  expect([](auto& j) { j["weights"]["values"] = 5; }, "weights.values 5 disagrees with");
+  expect([](auto& j) { j["normalization"]["action"]["range"][2] = -0.5; },
+         "normalization action.range of dim 2 is -0.500000, must be > 0");
+  expect([](auto& j) { j["normalization"]["qpos"]["range"][5] = 0.0; },
+         "normalization qpos.range of dim 5 is 0.000000, must be > 0");
+  expect([](auto& j) { j["weights"]["file"] = "../../../../etc/passwd"; },
+         "weights.file '../../../../etc/passwd' is not a file inside the bundle folder");
+  expect([](auto& j) { j["weights"]["file"] = "/etc/passwd"; },
+         "weights.file '/etc/passwd' is not a file inside the bundle folder");
+  fs::create_symlink("/etc/passwd", b + "/link.safetensors");
+  expect([](auto& j) { j["weights"]["file"] = "link.safetensors"; },
+         "weights.file 'link.safetensors' is not a file inside the bundle folder");
+  expect([](auto& j) { j["config"] = "../config.yaml"; }, "config '../config.yaml' is not a file");
+  expect([](auto& j) { j["onnx"] = {{"encoder", "../e.onnx"}, {"denoiser", "d.onnx"}}; },
+         "onnx.encoder '../e.onnx' is not a file inside the bundle folder");
+  // The unchanged file loads; a renamed weight file inside the bundle is followed.
+  std::ofstream(b + "/bundle.json", std::ios::trunc) << good.dump();
+  EXPECT_NO_THROW(Policy p(b));
+  fs::rename(b + "/weights.safetensors", b + "/w.safetensors");
+  nlohmann::json j = good;
+  j["weights"]["file"] = "w.safetensors";
+  std::ofstream(b + "/bundle.json", std::ios::trunc) << j.dump();
+  EXPECT_NO_THROW(Policy p(b));
+  // 17 MiB of bundle.json (sparse): refused before it is read.
+  fs::resize_file(b + "/bundle.json", 17u << 20);
+  std::string e = ErrorOf([&] { ReadBundleInfo(b); });
+  EXPECT_NE(e.find("bundle.json: 17825792 bytes, more than a bundle's 16 MiB limit"),
+            std::string::npos)
+      << e;
+  fs::remove(b + "/bundle.json");
+  ASSERT_EQ(::mkfifo((b + "/bundle.json").c_str(), 0600), 0);
+  e = ErrorOf([&] { ReadBundleInfo(b); });  // must not block
+  EXPECT_NE(e.find("bundle.json: not a regular file"), std::string::npos) << e;
+}
+
+// Issue 21: the bundle replaces OUT as a whole: OUT must not be the run, its checkpoint, or a
+// folder that holds it (a checkpoint kept in an old bundle folder was deleted).
+TEST(Bundle, ExportRefusesAnOutputThatIsTheRun) {
+  const std::string fx = testing::Fixture();
+  const std::string dir = testing::TempDir("same");
+  fs::copy(fx + "/run", dir + "/run", fs::copy_options::recursive);
+  fs::copy(fx + "/bundle", dir + "/old", fs::copy_options::recursive);
+  fs::copy(fx + "/run/checkpoint.pt", dir + "/old/checkpoint.pt");
+  ExportOptions o;
+  o.dataset = fx + "/data.h5";
+  for (const auto& [run, out] : std::vector<std::pair<std::string, std::string>>{
+           {dir + "/run", dir + "/run"},
+           {dir + "/run", dir + "/run/"},
+           {dir + "/run", dir + "/run/../run/checkpoint.pt"},
+           {dir + "/run/checkpoint.pt", dir + "/run"},
+           {dir + "/run", dir},
+           {dir + "/old/checkpoint.pt", dir + "/old"},
+           {dir + "/old", dir + "/./old"}}) {
+    o.run = run;
+    o.out = out;
+    const std::string e = ErrorOf([&] { ExportBundle(o); });
+    EXPECT_NE(e.find("is (or holds) the run being exported"), std::string::npos)
+        << run << " -> " << out << ": " << e;
+  }
+  EXPECT_TRUE(fs::exists(dir + "/run/checkpoint.pt"));
+  EXPECT_TRUE(fs::exists(dir + "/old/checkpoint.pt"));
+  o.run = dir + "/old/checkpoint.pt";
+  o.out = dir + "/new";
+  EXPECT_NO_THROW(ExportBundle(o));
 }
 
 }  // namespace

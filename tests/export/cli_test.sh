@@ -73,4 +73,13 @@ $py -c "
 import json; p = 'broken/bundle.json'; j = json.load(open(p)); j['format_version'] = 9; json.dump(j, open(p, 'w'))"
 expect_error "format_version 9" "$d3p" infer broken --data data.h5
 expect_error "aggregation 'newest' needs one branch" "$d3p" infer bundle --data data.h5 --aggregation newest
+# Issue 21: negative flags are errors, not the defaults; the output is never the run.
+expect_error "sampling_steps (--steps) -3: must be >= 0" "$d3p" infer bundle --data data.h5 --steps -3
+expect_error "horizon (--horizon) -1" "$d3p" infer bundle --data data.h5 --horizon -1
+expect_error "smooth_window (--smooth-window) -5" "$d3p" infer bundle --data data.h5 --smooth-window -5
+expect_error "seed" "$d3p" infer bundle --data data.h5 --seed -1
+expect_error "is (or holds) the run being exported" "$d3p" export run -o run
+expect_error "is (or holds) the run being exported" "$d3p" export run -o ./run/checkpoint.pt
+expect_error "is (or holds) the run being exported" "$d3p" export run/checkpoint.pt -o run/
+[ -s run/checkpoint.pt ] || fail "the run's checkpoint is gone"
 echo "export cli: all passed"

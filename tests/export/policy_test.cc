@@ -237,6 +237,37 @@ TEST(Policy, FewerSamplingStepsAndSequentialPasses) {
   EXPECT_THROW(Policy(Get().bundle, o), std::invalid_argument);
 }
 
+// Issue 21: `d3p infer --steps -3` (and other negative options) fell back to the defaults.
+TEST(Policy, NegativeOptionsAreErrorsNamingTheOption) {
+  auto error_of = [](const PolicyOptions& o) {
+    try {
+      Policy p(Get().bundle, o);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  PolicyOptions o;
+  o.sampling_steps = -3;
+  EXPECT_NE(error_of(o).find("sampling_steps (--steps) -3: must be >= 0"), std::string::npos)
+      << error_of(o);
+  o = PolicyOptions{};
+  o.horizon = -1;
+  EXPECT_NE(error_of(o).find("horizon"), std::string::npos) << error_of(o);
+  o = PolicyOptions{};
+  o.smooth_window = -2;
+  EXPECT_NE(error_of(o).find("smooth_window (--smooth-window) -2"), std::string::npos)
+      << error_of(o);
+  o = PolicyOptions{};
+  o.smooth_window = 0;
+  o.smooth_order = -1;
+  EXPECT_NE(error_of(o).find("smooth_order (--smooth-order) -1"), std::string::npos)
+      << error_of(o);
+  o = PolicyOptions{};
+  o.threads = -1;
+  EXPECT_NE(error_of(o).find("threads (--threads) -1"), std::string::npos) << error_of(o);
+}
+
 TEST(Policy, BadObservationsAreClearErrorsAndChangeNothing) {
   PolicyOptions o;
   o.seed = 3;

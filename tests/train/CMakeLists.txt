@@ -12,3 +12,7 @@ add_dependencies(train_test d3p)
 add_test(NAME train_signals COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/signal_test.sh
          $<TARGET_FILE:d3p>)
 set_tests_properties(train_signals PROPERTIES LABELS train TIMEOUT 300)
+# d3p train's flags, configs, presets (a relocated binary) and damaged checkpoints (issue 21).
+add_test(NAME train_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:d3p>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(train_cli PROPERTIES LABELS train TIMEOUT 300)

@@ -88,6 +88,36 @@ TEST(Loader, BadDatasetsNameTheStream) {
   }
 }
 
+// Issue 21: an empty train split made the reader take every episode (val included), and train
+// and val sharing episodes (validate flags it) was trained on anyway.
+TEST(Loader, EmptyOrOverlappingSplitsAreRefused) {
+  const std::string dir = testing::TempDir("splits");
+  TrainConfig c = LoadPreset("tiny");
+  c.data = testing::MakeData(dir, 4);
+  auto expect_error = [&](const std::vector<std::string>& parts) {
+    try {
+      OpenData(c);
+      ADD_FAILURE() << "no error";
+    } catch (const std::invalid_argument& e) {
+      for (const auto& p : parts)
+        EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+    }
+  };
+  dataset::WriteSplits(c.data, {{"train", {}}, {"val", {0, 1}}});
+  expect_error({c.data, "split 'train'", "empty"});
+  dataset::WriteSplits(c.data, {{"train", {0, 1, 2}}, {"val", {2, 3, 1}}});
+  expect_error({c.data, "'train' and 'val' share 2 episode(s): 1 2"});
+  c.val_split = "test";  // another split named as val: checked the same way
+  dataset::WriteSplits(c.data, {{"train", {0, 1}}, {"test", {1}}});
+  expect_error({"'train' and 'test' share 1 episode(s): 1"});
+  c.val_split = "val";
+  dataset::WriteSplits(c.data, {{"train", {0, 1, 2}}, {"val", {3}}});
+  DataSource src = OpenData(c);
+  EXPECT_TRUE(src.val != nullptr);
+  dataset::WriteSplits(c.data, {{"train", {0, 1, 2, 3}}, {"val", {}}});  // an empty val: none
+  EXPECT_TRUE(OpenData(c).val == nullptr);
+}
+
 TEST(Loader, ThreadsDeliverStepsInOrder) {
   const std::string dir = testing::TempDir("threads");
   TrainConfig c = LoadPreset("tiny");
