@@ -23,6 +23,7 @@
 #include "ingest/ingest.h"
 #include "ingest/messages.h"
 #include "ingest/recording.h"
+#include "tests/ingest/teleop.h"
 
 namespace d3p::ingest {
 namespace {
@@ -46,78 +47,14 @@ void WriteBytes(const std::string& path, const std::string& bytes) {
 }
 
 // Little-endian XCDR1 message bytes.
-struct Cdr {
-  std::vector<uint8_t> b{0, 1, 0, 0};
-  void Align(size_t a) {
-    while ((b.size() - 4) % a) b.push_back(0);
-  }
-  void U8(uint8_t v) { b.push_back(v); }
-  void U32(uint32_t v) {
-    Align(4);
-    for (int i = 0; i < 4; ++i) b.push_back(uint8_t(v >> (8 * i)));
-  }
-  void F64(double d) {
-    Align(8);
-    uint64_t v;
-    std::memcpy(&v, &d, 8);
-    for (int i = 0; i < 8; ++i) b.push_back(uint8_t(v >> (8 * i)));
-  }
-  void Str(const std::string& s) {
-    U32(uint32_t(s.size() + 1));
-    b.insert(b.end(), s.begin(), s.end());
-    b.push_back(0);
-  }
-  void Header(int64_t ns) {
-    U32(uint32_t(ns / 1000000000));
-    U32(uint32_t(ns % 1000000000));
-    Str("base");
-  }
-};
 
-constexpr int64_t kT0 = 1700000000LL * 1000000000LL;
 
-std::vector<uint8_t> JointState(int64_t t, const std::vector<std::string>& names,
-                                const std::vector<double>& positions) {
-  Cdr c;
-  c.Header(t);
-  c.U32(uint32_t(names.size()));
-  for (const std::string& n : names) c.Str(n);
-  c.U32(uint32_t(positions.size()));
-  for (double p : positions) c.F64(p);
-  c.U32(0);
-  c.U32(0);
-  return c.b;
-}
 
-// 2 s of a 16x12 rgb8 camera at 20 Hz and a 2-joint JointState (j0, j1) at 100 Hz. With
-// `bad_first`, the first JointState names one joint "j0" but carries 3 positions (malformed:
-// ingest skips it).
+using testing::Cdr;
+using testing::JointState;
+// `bad_first`: a malformed first JointState (tests/ingest/teleop.h).
 void WriteTeleop(const std::string& path, bool bad_first = false) {
-  McapWriter w(path, false, "test");
-  uint16_t cam = w.Channel("/cam", "sensor_msgs/msg/Image", "");
-  uint16_t js = w.Channel("/joint_states", "sensor_msgs/msg/JointState", "");
-  if (bad_first) {
-    std::vector<uint8_t> m = JointState(kT0 - 5000000, {"j0"}, {0.1, 0.2, 0.3});
-    w.Write(js, kT0 - 5000000, kT0 - 5000000, m.data(), m.size());
-  }
-  for (int k = 0; k < 200; ++k) {
-    const int64_t t = kT0 + k * 10000000LL;
-    if (k % 5 == 0) {
-      Cdr c;
-      c.Header(t);
-      c.U32(12);
-      c.U32(16);
-      c.Str("rgb8");
-      c.U8(0);
-      c.U32(16 * 3);
-      c.U32(16 * 12 * 3);
-      for (int p = 0; p < 16 * 12 * 3; ++p) c.U8(uint8_t(p * 7 + k));
-      w.Write(cam, t, t, c.b.data(), c.b.size());
-    }
-    std::vector<uint8_t> m = JointState(t, {"j0", "j1"}, {std::sin(k * 0.05), 0.5});
-    w.Write(js, t, t, m.data(), m.size());
-  }
-  w.Close();
+  testing::WriteTeleop(path, 2.0, bad_first);
 }
 
 IngestOptions TeleopOptions() {
