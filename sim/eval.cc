@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "sim/internal.h"
@@ -46,6 +47,8 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
   if (o.image_size < 1 || o.image_size > 128)
     throw std::invalid_argument("sim eval: image size must be in 1..128");
   if (!o.strip_dir.empty()) std::filesystem::create_directories(o.strip_dir);
+  if (!o.trace_dir.empty()) std::filesystem::create_directories(o.trace_dir);
+  const bool tracing = !o.trace_dir.empty();
   TaskOptions to;
   to.task = o.task;
   to.image_size = o.image_size;
@@ -61,14 +64,32 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
     std::vector<std::vector<std::vector<uint8_t>>> frames;  // [step][camera] images
     std::vector<std::vector<float>> queue;
     size_t next = 0;
+    nlohmann::json steps = nlohmann::json::array(), queries = nlohmann::json::array();
     while (task.steps() < task.max_steps() && !task.Success()) {
       task.Observe(&obs);
       if (!o.strip_dir.empty()) frames.push_back(obs.images);
+      bool queried = false;
       if (next >= queue.size()) {
         queue = controller.Plan(obs);
         next = 0;
+        queried = true;
         if (queue.empty()) throw std::runtime_error("sim eval: the controller planned no action");
+        if (tracing) {
+          const std::string text = controller.TraceJson();
+          nlohmann::json q = text.empty() ? nlohmann::json::object() : nlohmann::json::parse(text);
+          q["step"] = task.steps();
+          queries.push_back(std::move(q));
+        }
       }
+      if (tracing)
+        steps.push_back({{"t", task.steps()},
+                         {"qpos", obs.qpos},
+                         {"tool", obs.tool_pose},
+                         {"fingers", obs.finger_positions},
+                         {"progress", task.Progress()},
+                         {"query", queried},
+                         {"row", next},
+                         {"action", queue[next]}});
       task.Step(queue[next++]);
     }
     run.success = task.Success();
@@ -86,6 +107,20 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
                                ".png";
       WriteStrip(path, picked, o.image_size);
       result.strips.push_back(path);
+    }
+    if (tracing) {
+      const std::string path = o.trace_dir + "/episode" + std::to_string(i) + "_seed" +
+                               std::to_string(run.seed) + ".json";
+      const nlohmann::json doc = {{"task", o.task},
+                                  {"seed", run.seed},
+                                  {"init", InitModeName(o.init)},
+                                  {"success", run.success},
+                                  {"steps", run.steps},
+                                  {"progress", run.progress},
+                                  {"trace", steps},
+                                  {"queries", queries}};
+      base::WriteFileAtomic(path, doc.dump());
+      result.traces.push_back(path);
     }
     result.successes += run.success;
     result.runs.push_back(run);

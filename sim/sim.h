@@ -204,6 +204,9 @@ class Controller {
   // The next actions to execute, each [8] (7 joint targets in rad + gripper), at least one.
   // The loop executes all of them before asking again (a policy's h rows per query).
   virtual std::vector<std::vector<float>> Plan(const Observation& observation) = 0;
+  // What the last Plan() decided, as the text of one JSON object (chunks, losses, rows taken),
+  // for EvalOptions::trace_dir; empty = nothing to say.
+  virtual std::string TraceJson() const { return {}; }
 };
 
 struct EvalOptions {
@@ -214,6 +217,10 @@ struct EvalOptions {
   int image_size = 128;
   std::string strip_dir;      // non-empty: one PNG strip per episode (front over wrist)
   int strip_frames = 12;      // frames per strip, evenly spaced over the episode
+  // Non-empty: one JSON trace per episode (episodeN_seedS.json): per control step the proprio,
+  // tool pose, finger opening, task progress and executed action; per query the step and the
+  // controller's TraceJson(). For finding out why a policy fails (docs/closed_loop.md).
+  std::string trace_dir;
   dataset::ProgressFn progress;  // episodes done / total
 };
 
@@ -232,6 +239,7 @@ struct EvalResult {
   std::vector<EvalEpisode> runs;
   double seconds = 0;              // wall time
   std::vector<std::string> strips; // PNG files written
+  std::vector<std::string> traces; // JSON traces written
 };
 
 // Runs options.episodes closed-loop episodes: Reset(seed + i, init), then until success or the

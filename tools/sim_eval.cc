@@ -1,43 +1,14 @@
 // d3p sim eval BUNDLE --task T -n N: the exported policy closed loop on the built-in tasks.
-// The adapter below turns sim observations into export::Policy queries (one every h steps).
+// tools/policy_controller.h turns sim observations into export::Policy queries.
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
-#include "export/export.h"
 #include "tools/cli.h"
+#include "tools/policy_controller.h"
 #include "tools/policy_flags.h"
-#include "sim/sim.h"
 
 namespace d3p::tools {
-namespace {
-
-class PolicyController : public sim::Controller {
- public:
-  PolicyController(const std::string& bundle, const export_::PolicyOptions& options,
-                   std::vector<std::string> cameras)
-      : policy_(bundle, options), cameras_(std::move(cameras)) {}
-  void Reset() override { policy_.Reset(); }
-  std::vector<std::vector<float>> Plan(const sim::Observation& obs) override {
-    export_::Observation in;
-    for (size_t c = 0; c < cameras_.size() && c < obs.images.size(); ++c) {
-      const int side = static_cast<int>(std::lround(std::sqrt(obs.images[c].size() / 3.0)));
-      in.cameras.push_back({cameras_[c], side, side, obs.images[c]});
-    }
-    in.qpos = obs.qpos;
-    export_::ActResult r = policy_.Act(in);
-    std::vector<std::vector<float>> rows;
-    for (int i = 0; i < r.horizon; ++i)
-      rows.emplace_back(r.actions.begin() + size_t(i) * r.action_dim,
-                        r.actions.begin() + size_t(i + 1) * r.action_dim);
-    return rows;
-  }
-
- private:
-  export_::Policy policy_;
-  std::vector<std::string> cameras_;
-};
-
-}  // namespace
 
 void AddSimEvalCommand(CLI::App& sim) {
   struct Opts {
@@ -64,11 +35,16 @@ void AddSimEvalCommand(CLI::App& sim) {
       ->default_val("fixed")->check(CLI::IsMember({"fixed", "random"}));
   AddPolicyFlags(cmd, &o->policy);
   cmd->add_option("--video", o->eval.strip_dir, "write one PNG strip per episode into DIR");
+  cmd->add_option("--trace", o->eval.trace_dir,
+                  "write one JSON trace per episode into DIR: per step proprio, tool pose, "
+                  "progress and the executed action; per query both branches' chunks, their "
+                  "test-time losses and the rows the aggregation took (docs/closed_loop.md)");
   cmd->add_flag("--json", o->json, "print JSON (key success_rate)");
   cmd->callback([o] {
     o->eval.init = sim::ParseInitMode(o->init);
     o->policy.seed = o->eval.seed;
     PolicyController controller(o->bundle, o->policy, {"front", "wrist"});
+    controller.set_trace(!o->eval.trace_dir.empty());
     Progress bar("sim eval");
     o->eval.progress = bar.Fn();
     sim::EvalResult r = sim::Evaluate(o->eval, controller);
@@ -85,8 +61,11 @@ void AddSimEvalCommand(CLI::App& sim) {
                                           {"success_rate", r.success_rate},
                                           {"ci95", {r.ci_low, r.ci_high}},
                                           {"seconds", r.seconds},
+                                          {"queries", controller.queries()},
+                                          {"mean_query_ms", controller.mean_query_ms()},
                                           {"runs", runs},
-                                          {"strips", r.strips}}
+                                          {"strips", r.strips},
+                                          {"traces", r.traces}}
                        .dump(2)
                 << "\n";
     } else {
