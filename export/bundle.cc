@@ -129,6 +129,7 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   b.chunk = Field<int>(j, "chunk", where);
   b.diffusion_steps = Field<int>(j, "diffusion_steps", where);
   b.fps = Field<double>(j, "fps", where);
+  if (j.contains("data_image_size")) b.data_image_size = Field<int>(j, "data_image_size", where);
   const auto norm = Field<nlohmann::json>(j, "normalization", where);
   const auto q = Field<nlohmann::json>(norm, "qpos", where + " normalization");
   const auto a = Field<nlohmann::json>(norm, "action", where + " normalization");
@@ -161,6 +162,7 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
                                std::to_string(most));
   };
   positive("image_size", b.image_size, kMaxBundleImageSize);
+  if (b.data_image_size != 0) positive("data_image_size", b.data_image_size, 1 << 16);
   positive("qpos_dim", b.qpos_dim, kMaxBundleDim);
   positive("action_dim", b.action_dim, kMaxBundleDim);
   positive("horizon", b.horizon, kMaxBundleChunk);
@@ -330,6 +332,12 @@ void DatasetFacts(const ExportOptions& o, const internal::LoadedRun& run,
                                 " (not the data it was trained on); pass --dataset with the "
                                 "training data, or --horizon");
   b->fps = info.fps;
+  b->data_image_size = 0;
+  for (const dataset::CameraInfo& c : info.cameras) {
+    const int side = c.height == c.width ? c.height : -1;
+    b->data_image_size = b->data_image_size == 0 || b->data_image_size == side ? side : -1;
+  }
+  b->data_image_size = std::max(0, b->data_image_size);
   b->horizon = o.horizon > 0 ? o.horizon : info.horizon;
   *source = o.horizon > 0 ? "--horizon" : "dataset " + path;
 }
@@ -416,6 +424,7 @@ ExportResult ExportBundle(const ExportOptions& o) {
     j["chunk"] = b.chunk;
     j["diffusion_steps"] = b.diffusion_steps;
     j["fps"] = b.fps;
+    if (b.data_image_size > 0) j["data_image_size"] = b.data_image_size;
     j["normalization"] = {{"rule", "x_n = (x - center) / range"},
                           {"qpos", {{"center", b.qpos_center}, {"range", b.qpos_range}}},
                           {"action", {{"center", b.action_center}, {"range", b.action_range}}}};

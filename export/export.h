@@ -66,6 +66,10 @@ struct BundleInfo {
   int chunk = 0;                     // l: rows of each action chunk
   int diffusion_steps = 0;           // K of training (30)
   double fps = 0;                    // control rate of the training data, Hz (0 = unknown)
+  // Side (px) at which the training data's cameras were stored, when all are square and the same
+  // (0 = unknown or mixed): a simulator renders at this size so that test images go through the
+  // same resize to image_size as training images did (bundle.json "data_image_size", optional).
+  int data_image_size = 0;
   std::vector<float> qpos_center, qpos_range;      // [Dq]  q_n = (q - center) / range
   std::vector<float> action_center, action_range;  // [Da]  a = a_n * range + center
   std::string config_yaml;           // the full training config (train::ConfigToYaml)

@@ -60,6 +60,13 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
     EvalEpisode run;
     run.seed = o.seed + static_cast<uint64_t>(i);
     task.Reset(run.seed, o.init);
+    const std::array<double, 3> target = task.TargetPosition();
+    double closest = 1e9;
+    auto approach = [&] {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) d2 += (obs.tool_pose[k] - target[k]) * (obs.tool_pose[k] - target[k]);
+      closest = std::min(closest, std::sqrt(d2));
+    };
     controller.Reset();
     std::vector<std::vector<std::vector<uint8_t>>> frames;  // [step][camera] images
     std::vector<std::vector<float>> queue;
@@ -67,6 +74,7 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
     nlohmann::json steps = nlohmann::json::array(), queries = nlohmann::json::array();
     while (task.steps() < task.max_steps() && !task.Success()) {
       task.Observe(&obs);
+      approach();
       if (!o.strip_dir.empty()) frames.push_back(obs.images);
       bool queried = false;
       if (next >= queue.size()) {
@@ -92,11 +100,13 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
                          {"action", queue[next]}});
       task.Step(queue[next++]);
     }
+    task.Observe(&obs);
+    approach();
+    run.closest_m = closest;
     run.success = task.Success();
     run.steps = task.steps();
     run.progress = task.Progress();
     if (!o.strip_dir.empty()) {
-      task.Observe(&obs);
       frames.push_back(obs.images);
       std::vector<std::vector<std::vector<uint8_t>>> picked;
       const int k = std::max(1, std::min<int>(o.strip_frames, static_cast<int>(frames.size())));
@@ -117,6 +127,7 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
                                   {"success", run.success},
                                   {"steps", run.steps},
                                   {"progress", run.progress},
+                                  {"target", target},
                                   {"trace", steps},
                                   {"queries", queries}};
       base::WriteFileAtomic(path, doc.dump());

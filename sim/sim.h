@@ -17,6 +17,7 @@
 // Depends on: dataset (public header), MuJoCo 2.2, OSMesa, zlib (all private to the .cc files).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -98,6 +99,8 @@ class Task {
   std::vector<double> HomeJoints() const;
   // A task-specific progress value (drawer opening in m, button depression in m).
   double Progress() const;
+  // World position (m) of the task's target: the drawer handle's centre or the button cap's top.
+  std::array<double, 3> TargetPosition() const;
 
   struct Impl;
 
@@ -209,6 +212,16 @@ class Controller {
   virtual std::string TraceJson() const { return {}; }
 };
 
+// The do-nothing controller, the floor every policy must beat: holds the pose it finds (the
+// proprio's joints and gripper state) for one step per query.
+class HoldController : public Controller {
+ public:
+  void Reset() override {}
+  std::vector<std::vector<float>> Plan(const Observation& observation) override {
+    return {observation.qpos};
+  }
+};
+
 struct EvalOptions {
   std::string task = "open_drawer";
   int episodes = 40;
@@ -229,6 +242,9 @@ struct EvalEpisode {
   bool success = false;
   int steps = 0;              // control steps until success or the cap
   double progress = 0;        // Task::Progress() at the end
+  // Closest distance (m) of the tool point to the task's target (Task::TargetPosition) over the
+  // episode: how near a failed policy came; the hold baseline keeps its start distance.
+  double closest_m = 0;
 };
 
 struct EvalResult {

@@ -229,5 +229,9 @@ int Task::steps() const { return impl_->steps; }
 int Task::max_steps() const { return impl_->kind == TaskKind::kOpenDrawer ? 256 : 128; }
 std::vector<double> Task::HomeJoints() const { return impl_->home; }
 double Task::Progress() const { return impl_->Progress(); }
+std::array<double, 3> Task::TargetPosition() const {
+  const double* p = impl_->data->site_xpos + 3 * impl_->target_site;
+  return {p[0], p[1], p[2]};
+}
 
 }  // namespace d3p::sim

@@ -18,6 +18,7 @@ class PolicyController : public sim::Controller {
                    std::vector<std::string> cameras)
       : policy_(bundle, options), cameras_(std::move(cameras)) {}
   void Reset() override { policy_.Reset(); }
+  const export_::BundleInfo& info() const { return policy_.info(); }
   void set_trace(bool on) { trace_ = on; }
   // Queries so far and their mean wall time (ms), over every episode.
   long long queries() const { return queries_; }

@@ -12,7 +12,7 @@ namespace d3p::tools {
 
 void AddSimEvalCommand(CLI::App& sim) {
   struct Opts {
-    std::string bundle, init = "fixed";
+    std::string bundle, init = "fixed", baseline;
     sim::EvalOptions eval;
     export_::PolicyOptions policy;
     bool json = false;
@@ -23,7 +23,11 @@ void AddSimEvalCommand(CLI::App& sim) {
               "runtime of Alg. 2: N seeded episodes, success rate with its 95% interval, episode "
               "lengths, optional PNG strips. Episode i uses seed S+i (demos use 0.., so the "
               "default 1000.. are unseen scenes).");
-  cmd->add_option("BUNDLE", o->bundle, "bundle folder from d3p export")->required();
+  cmd->add_option("BUNDLE", o->bundle, "bundle folder from d3p export");
+  cmd->add_option("--baseline", o->baseline,
+                  "instead of a bundle, run a reference controller: hold (do nothing, keep the "
+                  "start pose: the floor a policy must beat)")
+      ->check(CLI::IsMember({"hold"}));
   cmd->add_option("--task", o->eval.task, "open_drawer | push_button")
       ->default_val("open_drawer")->check(CLI::IsMember(sim::TaskNames()));
   cmd->add_option("-n,--episodes", o->eval.episodes, "episodes")->default_val(40)
@@ -34,6 +38,12 @@ void AddSimEvalCommand(CLI::App& sim) {
   cmd->add_option("--init", o->init, "fixed (home pose) | random (+-10 deg per joint, as the paper)")
       ->default_val("fixed")->check(CLI::IsMember({"fixed", "random"}));
   AddPolicyFlags(cmd, &o->policy);
+  cmd->add_option("--image-size", o->eval.image_size,
+                  "camera side to render, px (0 = the side the bundle's training data was "
+                  "stored at, else its model input size, so test images are resized exactly as "
+                  "training images were)")
+      ->default_val(0)
+      ->check(CLI::Range(0, 128));
   cmd->add_option("--video", o->eval.strip_dir, "write one PNG strip per episode into DIR");
   cmd->add_option("--trace", o->eval.trace_dir,
                   "write one JSON trace per episode into DIR: per step proprio, tool pose, "
@@ -43,40 +53,60 @@ void AddSimEvalCommand(CLI::App& sim) {
   cmd->callback([o] {
     o->eval.init = sim::ParseInitMode(o->init);
     o->policy.seed = o->eval.seed;
-    PolicyController controller(o->bundle, o->policy, {"front", "wrist"});
-    controller.set_trace(!o->eval.trace_dir.empty());
+    if (o->bundle.empty() == o->baseline.empty())
+      throw CLI::ValidationError("BUNDLE", "give a bundle folder or --baseline, not both or neither");
+    std::unique_ptr<PolicyController> policy;
+    sim::HoldController hold;
+    sim::Controller* controller = &hold;
+    if (!o->bundle.empty()) {
+      policy = std::make_unique<PolicyController>(o->bundle, o->policy,
+                                                  std::vector<std::string>{"front", "wrist"});
+      policy->set_trace(!o->eval.trace_dir.empty());
+      controller = policy.get();
+      if (o->eval.image_size == 0) {
+        const export_::BundleInfo& info = policy->info();
+        o->eval.image_size = info.data_image_size > 0 && info.data_image_size <= 128
+                                 ? info.data_image_size
+                                 : std::min(info.image_size, 128);
+      }
+    }
+    if (o->eval.image_size == 0) o->eval.image_size = 64;  // the baselines look at nothing
     Progress bar("sim eval");
     o->eval.progress = bar.Fn();
-    sim::EvalResult r = sim::Evaluate(o->eval, controller);
+    sim::EvalResult r = sim::Evaluate(o->eval, *controller);
+    const std::string name = o->bundle.empty() ? "baseline " + o->baseline : o->bundle;
     if (o->json) {
       nlohmann::ordered_json runs = nlohmann::ordered_json::array();
       for (const auto& e : r.runs)
         runs.push_back({{"seed", e.seed}, {"success", e.success}, {"steps", e.steps},
-                        {"progress", e.progress}});
-      std::cout << nlohmann::ordered_json{{"bundle", o->bundle},
+                        {"progress", e.progress}, {"closest_m", e.closest_m}});
+      std::cout << nlohmann::ordered_json{{"bundle", o->bundle.empty() ? nullptr : nlohmann::ordered_json(o->bundle)},
+                                          {"baseline", o->baseline.empty() ? nullptr : nlohmann::ordered_json(o->baseline)},
                                           {"task", o->eval.task},
                                           {"init", o->init},
                                           {"episodes", r.episodes},
                                           {"successes", r.successes},
                                           {"success_rate", r.success_rate},
                                           {"ci95", {r.ci_low, r.ci_high}},
+                                          {"image_size", o->eval.image_size},
                                           {"seconds", r.seconds},
-                                          {"queries", controller.queries()},
-                                          {"mean_query_ms", controller.mean_query_ms()},
+                                          {"queries", policy ? policy->queries() : 0},
+                                          {"mean_query_ms", policy ? policy->mean_query_ms() : 0.0},
                                           {"runs", runs},
                                           {"strips", r.strips},
                                           {"traces", r.traces}}
                        .dump(2)
                 << "\n";
     } else {
-      double mean_steps = 0;
-      for (const auto& e : r.runs) mean_steps += e.steps;
+      double mean_steps = 0, mean_closest = 0;
+      for (const auto& e : r.runs) mean_steps += e.steps, mean_closest += e.closest_m;
       mean_steps /= std::max(1, r.episodes);
+      mean_closest /= std::max(1, r.episodes);
       std::printf("%s on %s (%s init): success %d/%d = %.1f%% (95%% CI %.1f-%.1f%%), mean "
-                  "episode length %.1f steps, %.1f s\n",
-                  o->bundle.c_str(), o->eval.task.c_str(), o->init.c_str(), r.successes,
+                  "episode length %.1f steps, closest approach to the target %.1f cm (mean), %.1f s\n",
+                  name.c_str(), o->eval.task.c_str(), o->init.c_str(), r.successes,
                   r.episodes, 100 * r.success_rate, 100 * r.ci_low, 100 * r.ci_high, mean_steps,
-                  r.seconds);
+                  100 * mean_closest, r.seconds);
       if (!r.strips.empty())
         std::printf("strips: %zu PNG files in %s\n", r.strips.size(), o->eval.strip_dir.c_str());
     }
