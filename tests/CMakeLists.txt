@@ -13,6 +13,7 @@ add_subdirectory(export)
 add_subdirectory(sim)
 add_subdirectory(tools)
 add_subdirectory(cluster)
+add_subdirectory(study)
 add_test(NAME include_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/include_rules.sh
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(include_rules PROPERTIES LABELS lint)

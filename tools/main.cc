@@ -2,6 +2,9 @@
 #include <iostream>
 
 #include "tools/cli.h"
+#ifdef D3P_WITH_TORCH
+#include "tools/study.h"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -27,6 +30,7 @@ int main(int argc, char** argv) {
   d3p::tools::AddTrainCommand(app);
   d3p::tools::AddExportCommand(app);
   d3p::tools::AddInferCommand(app);
+  d3p::tools::AddStudyCommand(app);
 #endif
   try {
     app.parse(argc, argv);

@@ -1,0 +1,17 @@
+# d3p study: the statistics against scipy (GoogleTest) and a two-cell study end to end.
+d3p_test(study SOURCES study_stats_test.cc ${PROJECT_SOURCE_DIR}/tools/study_stats.cc
+         DEPS d3p::sim)
+target_include_directories(study_test PRIVATE ${PROJECT_SOURCE_DIR})
+if(D3P_WITH_TORCH)
+  add_test(NAME study_run_resume_report
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_run_test.sh $<TARGET_FILE:d3p>
+                   ${CMAKE_BINARY_DIR}/study_run_test)
+  set_tests_properties(study_run_resume_report PROPERTIES LABELS "study" TIMEOUT 900)
+endif()
+if(D3P_WITH_TORCH)  # through the real local Slurm of tests/cluster's fixture (ctest -L slurm)
+  add_test(NAME study_slurm
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_slurm_test.sh $<TARGET_FILE:d3p>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-work/study_slurm)
+  set_tests_properties(study_slurm PROPERTIES FIXTURES_REQUIRED slurm
+                       LABELS "study;slurm;cluster" TIMEOUT 600 RESOURCE_LOCK slurm)
+endif()

@@ -1,0 +1,300 @@
+// STUDY.yaml -> study::Spec, strictly: every key known, every value checked, every system's
+// train config built and validated before anything runs.
+#include "tools/study_spec.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace d3p::tools::study {
+namespace {
+
+struct Ctx {
+  std::string origin;
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw std::invalid_argument(origin + ": " + key + ": " + what);
+  }
+};
+
+std::string Text(const YAML::Node& n) {
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+void RequireMap(const Ctx& x, const YAML::Node& n, const std::string& key,
+                const std::set<std::string>& known) {
+  if (!n.IsMap()) x.Fail(key, "expected a map, got '" + Text(n) + "'");
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (!known.count(k)) {
+      std::string list;
+      for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
+      x.Fail(key.empty() ? k : key + "." + k, "unknown key (known: " + list + ")");
+    }
+  }
+}
+
+template <typename T>
+T Get(const Ctx& x, const YAML::Node& n, const std::string& key, const char* want) {
+  if (!n.IsScalar()) x.Fail(key, std::string("expected ") + want + ", got '" + Text(n) + "'");
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception&) {
+    x.Fail(key, std::string("expected ") + want + ", got '" + n.Scalar() + "'");
+  }
+}
+
+int GetInt(const Ctx& x, const YAML::Node& n, const std::string& key, int lo, int hi) {
+  const long long v = Get<long long>(x, n, key, "an integer");
+  if (v < lo || v > hi)
+    x.Fail(key, "must be in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " +
+                    std::to_string(v));
+  return int(v);
+}
+
+uint64_t GetSeed(const Ctx& x, const YAML::Node& n, const std::string& key) {
+  const long long v = Get<long long>(x, n, key, "a seed (integer >= 0)");
+  if (v < 0) x.Fail(key, "a seed must be >= 0, got " + std::to_string(v));
+  return uint64_t(v);
+}
+
+bool IdSafe(const std::string& s, const std::string& extra) {
+  if (s.empty()) return false;
+  for (char ch : s)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' &&
+        extra.find(ch) == std::string::npos)
+      return false;
+  return true;
+}
+
+template <typename F>
+void ForList(const Ctx& x, const YAML::Node& n, const std::string& key, F f) {
+  if (!n.IsSequence() || n.size() == 0)
+    x.Fail(key, "expected a non-empty list, got '" + Text(n) + "'");
+  for (size_t i = 0; i < n.size(); ++i) f(n[i], key + "[" + std::to_string(i) + "]");
+}
+
+std::vector<SetKey> ParseSets(const Ctx& x, const YAML::Node& n, const std::string& key) {
+  if (!n.IsMap()) x.Fail(key, "expected a map of train config keys, got '" + Text(n) + "'");
+  std::vector<SetKey> out;
+  for (const auto& kv : n) out.push_back({kv.first.as<std::string>(), Text(kv.second)});
+  return out;
+}
+
+void ApplySets(const std::vector<SetKey>& sets, const std::string& origin, train::TrainConfig* c) {
+  for (const auto& [k, v] : sets) train::ApplyYaml(k + ": " + v, origin, c);
+}
+
+}  // namespace
+
+Spec ParseSpec(const std::string& text, const std::string& origin) {
+  const Ctx x{origin};
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(origin + ": not valid YAML: " + e.msg + " (line " +
+                                std::to_string(e.mark.line + 1) + ")");
+  }
+  if (!root.IsMap()) throw std::invalid_argument(origin + ": expected a map of study keys");
+  RequireMap(x, root, "",
+             {"name", "systems", "tasks", "train_seeds", "demos", "demo_seed", "image_size",
+              "train", "eval"});
+  for (const char* k : {"name", "systems", "tasks", "train_seeds", "demos"})
+    if (!root[k]) x.Fail(k, "missing (required)");
+  Spec s;
+  s.path = origin;
+  s.name = Get<std::string>(x, root["name"], "name", "a name");
+  if (!IdSafe(s.name, ".-"))
+    x.Fail("name", "use letters, digits, '_', '.', '-', got '" + s.name + "'");
+  if (root["image_size"]) {
+    s.image_size = GetInt(x, root["image_size"], "image_size", 32, 128);
+    if (s.image_size % 32)
+      x.Fail("image_size",
+             "must be 32, 64, 96 or 128 (sim cameras <= 128, model: multiple of "
+             "32), got " +
+                 std::to_string(s.image_size));
+  }
+  if (root["demo_seed"]) s.demo_seed = GetSeed(x, root["demo_seed"], "demo_seed");
+  const auto tasks = sim::TaskNames();
+  ForList(x, root["tasks"], "tasks", [&](const YAML::Node& n, const std::string& k) {
+    const auto t = Get<std::string>(x, n, k, "a task name");
+    if (std::find(tasks.begin(), tasks.end(), t) == tasks.end())
+      x.Fail(k, "unknown task '" + t + "' (open_drawer | push_button)");
+    if (std::count(s.tasks.begin(), s.tasks.end(), t)) x.Fail(k, "task '" + t + "' given twice");
+    s.tasks.push_back(t);
+  });
+  ForList(x, root["train_seeds"], "train_seeds", [&](const YAML::Node& n, const std::string& k) {
+    const uint64_t v = GetSeed(x, n, k);
+    if (std::count(s.train_seeds.begin(), s.train_seeds.end(), v)) x.Fail(k, "seed given twice");
+    s.train_seeds.push_back(v);
+  });
+  ForList(x, root["demos"], "demos", [&](const YAML::Node& n, const std::string& k) {
+    const int v = GetInt(x, n, k, 1, 100000);
+    if (std::count(s.demos.begin(), s.demos.end(), v)) x.Fail(k, "count given twice");
+    s.demos.push_back(v);
+  });
+  if (root["train"]) s.train = ParseSets(x, root["train"], "train");
+  if (const YAML::Node e = root["eval"]) {
+    RequireMap(x, e, "eval", {"episodes", "seed", "init", "sampling_steps", "device"});
+    if (e["episodes"]) s.episodes = GetInt(x, e["episodes"], "eval.episodes", 1, 1000000);
+    if (e["seed"]) s.eval_seed = GetSeed(x, e["seed"], "eval.seed");
+    if (e["sampling_steps"])
+      s.sampling_steps = GetInt(x, e["sampling_steps"], "eval.sampling_steps", 0, 10000);
+    if (e["device"]) {
+      s.device = Get<std::string>(x, e["device"], "eval.device", "cpu or cuda");
+      if (s.device != "cpu" && s.device != "cuda")
+        x.Fail("eval.device", "must be cpu or cuda, got '" + s.device + "'");
+    }
+    if (e["init"]) {
+      s.inits.clear();
+      ForList(x, e["init"], "eval.init", [&](const YAML::Node& n, const std::string& k) {
+        const auto name = Get<std::string>(x, n, k, "fixed or random");
+        if (name != "fixed" && name != "random")
+          x.Fail(k, "must be fixed or random, got '" + name + "'");
+        const sim::InitMode m = sim::ParseInitMode(name);
+        if (std::count(s.inits.begin(), s.inits.end(), m)) x.Fail(k, "given twice");
+        s.inits.push_back(m);
+      });
+    }
+  }
+  const auto presets = train::PresetNames();
+  ForList(x, root["systems"], "systems", [&](const YAML::Node& n, const std::string& k) {
+    RequireMap(x, n, k, {"name", "label", "preset", "set", "horizon", "eval"});
+    System sys;
+    if (!n["name"]) x.Fail(k + ".name", "missing (required)");
+    if (!n["preset"]) x.Fail(k + ".preset", "missing (required)");
+    sys.name = Get<std::string>(x, n["name"], k + ".name", "a name");
+    if (!IdSafe(sys.name, ""))
+      x.Fail(k + ".name", "use letters, digits and '_' (it names folders), got '" + sys.name +
+                              "'; put display text in 'label'");
+    for (const auto& o : s.systems)
+      if (o.name == sys.name) x.Fail(k + ".name", "system '" + sys.name + "' given twice");
+    sys.label = n["label"] ? Get<std::string>(x, n["label"], k + ".label", "text") : sys.name;
+    sys.preset = Get<std::string>(x, n["preset"], k + ".preset", "a preset name");
+    if (std::find(presets.begin(), presets.end(), sys.preset) == presets.end()) {
+      std::string list;
+      for (const auto& p : presets) list += (list.empty() ? "" : " ") + p;
+      x.Fail(k + ".preset", "unknown preset '" + sys.preset + "' (presets: " + list + ")");
+    }
+    if (n["set"]) sys.set = ParseSets(x, n["set"], k + ".set");
+    if (n["horizon"]) sys.horizon = GetInt(x, n["horizon"], k + ".horizon", 1, 1024);
+    if (const YAML::Node e = n["eval"]) {
+      const std::string ek = k + ".eval";
+      RequireMap(x, e, ek, {"horizon", "aggregation", "branches", "sampling_steps"});
+      if (e["horizon"]) sys.eval_horizon = GetInt(x, e["horizon"], ek + ".horizon", 1, 1024);
+      if (e["sampling_steps"])
+        sys.sampling_steps = GetInt(x, e["sampling_steps"], ek + ".sampling_steps", 0, 10000);
+      if (e["aggregation"]) {
+        sys.aggregation = Get<std::string>(x, e["aggregation"], ek + ".aggregation", "a name");
+        if (sys.aggregation != "authors" && sys.aggregation != "lowest_loss" &&
+            sys.aggregation != "newest")
+          x.Fail(ek + ".aggregation",
+                 "'" + sys.aggregation + "' is not one of authors|lowest_loss|newest");
+      }
+      if (e["branches"]) {
+        sys.branches = Get<std::string>(x, e["branches"], ek + ".branches", "a name");
+        if (sys.branches != "auto" && sys.branches != "dual" && sys.branches != "visual" &&
+            sys.branches != "fused")
+          x.Fail(ek + ".branches", "'" + sys.branches + "' is not one of auto|dual|visual|fused");
+      }
+    }
+    // Build and check this system's train config now, so that a bad key fails before any cell.
+    try {
+      train::TrainConfig c = train::LoadPreset(sys.preset);
+      ApplySets(s.train, origin + ": train", &c);
+      ApplySets(sys.set, origin + ": " + k + ".set", &c);
+      c.image_size = s.image_size;
+      train::ValidateConfig(c);
+    } catch (const std::invalid_argument& err) {
+      const std::string m = err.what();
+      if (m.rfind(origin, 0) == 0) throw;
+      x.Fail(k + " (" + sys.name + ")", m);
+    }
+    s.systems.push_back(std::move(sys));
+  });
+  return s;
+}
+
+Spec LoadSpec(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the study file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseSpec(ss.str(), path);
+}
+
+std::vector<Cell> Cells(const Spec& s) {
+  std::vector<Cell> out;
+  for (size_t i = 0; i < s.systems.size(); ++i)
+    for (const auto& t : s.tasks)
+      for (int d : s.demos)
+        for (uint64_t seed : s.train_seeds) {
+          Cell c;
+          c.index = int(out.size());
+          c.system = int(i);
+          c.task = t;
+          c.demos = d;
+          c.train_seed = seed;
+          c.id =
+              s.systems[i].name + "-" + t + "-n" + std::to_string(d) + "-s" + std::to_string(seed);
+          out.push_back(c);
+        }
+  return out;
+}
+
+train::TrainConfig CellConfig(const Spec& s, const Cell& cell, const std::string& data,
+                              const std::string& out) {
+  const System& sys = s.systems.at(cell.system);
+  train::TrainConfig c = train::LoadPreset(sys.preset);
+  ApplySets(s.train, s.path + ": train", &c);
+  ApplySets(sys.set, s.path + ": system " + sys.name + " set", &c);
+  c.image_size = s.image_size;
+  c.data = data;
+  c.out = out;
+  c.seed = cell.train_seed;
+  return c;
+}
+
+std::string CellDir(const std::string& dir, const Cell& cell) { return dir + "/cells/" + cell.id; }
+std::string CellJson(const std::string& dir, const Cell& cell) {
+  return CellDir(dir, cell) + "/cell.json";
+}
+
+std::string DemoPath(const std::string& dir, const Spec& s, const Cell& cell) {
+  const int h = s.systems.at(cell.system).horizon;
+  return dir + "/demos/" + cell.task + "_n" + std::to_string(cell.demos) + "_s" +
+         std::to_string(s.demo_seed) + (h == 4 ? "" : "_h" + std::to_string(h)) + ".h5";
+}
+
+std::string TrainDir(const std::string& dir, const Spec& s, const Cell& cell) {
+  const std::string text =
+      train::ConfigToYaml(CellConfig(s, cell, DemoPath(dir, s, cell), "")) + "\n";
+  uint64_t h = 1469598103934665603ULL;  // FNV-1a 64
+  for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ULL;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return dir + "/runs/" + cell.task + "_n" + std::to_string(cell.demos) + "_s" +
+         std::to_string(cell.train_seed) + "_" + hex;
+}
+
+bool CellRunning(const std::string& dir, const Cell& cell) {
+  const std::string lock = CellDir(dir, cell) + "/lock";
+  const int fd = ::open(lock.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  ::close(fd);
+  return held;
+}
+
+}  // namespace d3p::tools::study
