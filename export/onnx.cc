@@ -226,12 +226,14 @@ std::string ViewEncoder(Graph& g, const std::string& x_in, const std::string& p,
   const std::string b = p + ".backbone";
   x = g.Relu(g.GroupNorm(g.Conv(x, b + ".conv1", 2, 7, 2, 3, false), b + ".bn1",
                          std::max(1, w / gc), w, 2));
-  std::string mp;
-  auto* n = g.Node("MaxPool", {x}, &mp);
-  Graph::Attr(n, "kernel_shape", std::vector<int64_t>{3, 3});
-  Graph::Attr(n, "strides", std::vector<int64_t>{2, 2});
-  Graph::Attr(n, "pads", std::vector<int64_t>{1, 1, 1, 1});
-  x = mp;
+  if (c.trunk_maxpool) {
+    std::string mp;
+    auto* n = g.Node("MaxPool", {x}, &mp);
+    Graph::Attr(n, "kernel_shape", std::vector<int64_t>{3, 3});
+    Graph::Attr(n, "strides", std::vector<int64_t>{2, 2});
+    Graph::Attr(n, "pads", std::vector<int64_t>{1, 1, 1, 1});
+    x = mp;
+  }
   int in = w;
   for (int i = 0; i < 4; ++i) {
     const int out = w << i, stride = i == 0 ? 1 : 2;
@@ -240,7 +242,7 @@ std::string ViewEncoder(Graph& g, const std::string& x_in, const std::string& p,
     x = BasicBlock(g, x, l + ".1", out, 1, false, gc);
     in = out;
   }
-  const int s = c.image_size / 32, k = c.keypoints;
+  const int s = c.image_size / (c.trunk_maxpool ? 32 : 16), k = c.keypoints;
   x = g.Conv(x, p + ".pool.nets", 2, 1, 1, 0, true);
   x = g.Op("Reshape", {x, g.Ints({-1, int64_t(s) * s})});
   std::string att = g.Softmax(g.Op("Div", {x, g.W(p + ".pool.temperature")}), 1);

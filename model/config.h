@@ -51,6 +51,10 @@ struct ModelConfig {
   int resnet_width = 64;         // channels of ResNet-18 layer1 (64 = torchvision)
   int gn_group_channels = 16;    // GroupNorm groups = channels / this (>= 1)
   int keypoints = 32;            // spatial-softmax keypoints per view
+  // The ResNet stem's 3x3/2 max-pool (torchvision, the authors). false skips it: the trunk
+  // downsamples by 16 instead of 32, so the spatial softmax sees S/16 x S/16 cells (4 x 4 at
+  // S = 64 instead of 2 x 2) for ~2.5x the encoder's compute (docs/closed_loop.md).
+  bool trunk_maxpool = true;
   int feature_dim = 64;          // f_v per view (z = concat over views)
   int fused_dim = 64;            // f_f (fusion output)
   int latent_hidden = 128;       // residual MLP width of the latent policy L_psi

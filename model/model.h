@@ -22,12 +22,13 @@ namespace d3p::model {
 // torchvision ResNet-18 trunk (no avgpool/fc) with every BatchNorm replaced by
 // GroupNorm(C / gn_group_channels, C). [N, 3, S, S] -> [N, 8w, S/32, S/32].
 struct ResNetTrunkImpl : torch::nn::Module {
-  ResNetTrunkImpl(int width, int gn_group_channels);
+  ResNetTrunkImpl(int width, int gn_group_channels, bool maxpool = true);
   torch::Tensor forward(torch::Tensor x);
   torch::nn::Conv2d conv1{nullptr};
   torch::nn::GroupNorm bn1{nullptr};
   std::vector<torch::nn::Sequential> layers;  // layer1..layer4
   int out_channels = 0;
+  bool maxpool = true;
 };
 TORCH_MODULE(ResNetTrunk);
 

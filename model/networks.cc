@@ -44,7 +44,7 @@ torch::Tensor Mish(const torch::Tensor& x) { return x * torch::tanh(torch::softp
 
 }  // namespace
 
-ResNetTrunkImpl::ResNetTrunkImpl(int w, int gc) {
+ResNetTrunkImpl::ResNetTrunkImpl(int w, int gc, bool with_maxpool) : maxpool(with_maxpool) {
   conv1 = register_module("conv1", Conv(3, w, 7, 2, 3));
   bn1 = register_module("bn1", Gn(w, gc));
   int in = w;
@@ -67,7 +67,7 @@ ResNetTrunkImpl::ResNetTrunkImpl(int w, int gc) {
 
 torch::Tensor ResNetTrunkImpl::forward(torch::Tensor x) {
   x = torch::relu(bn1(conv1(x)));
-  x = torch::max_pool2d(x, 3, 2, 1);
+  if (maxpool) x = torch::max_pool2d(x, 3, 2, 1);
   for (auto& l : layers) x = l->forward(x);
   return x;
 }
@@ -90,8 +90,9 @@ torch::Tensor SpatialSoftmaxImpl::forward(torch::Tensor x) {
 }
 
 ViewEncoderImpl::ViewEncoderImpl(const ModelConfig& c) {
-  backbone = register_module("backbone", ResNetTrunk(c.resnet_width, c.gn_group_channels));
-  const int s = c.image_size / 32;
+  backbone = register_module("backbone",
+                             ResNetTrunk(c.resnet_width, c.gn_group_channels, c.trunk_maxpool));
+  const int s = c.image_size / (c.trunk_maxpool ? 32 : 16);
   pool = register_module("pool", SpatialSoftmax(backbone->out_channels, s, s, c.keypoints));
   proj = register_module("proj", nn::Linear(2 * c.keypoints, c.feature_dim));
   mean = register_buffer("mean", torch::tensor({0.485f, 0.456f, 0.406f}).reshape({1, 3, 1, 1}));

@@ -1,4 +1,5 @@
 // Expert demonstrations to disk: a d3p dataset (dataset::Writer) or RLBench-style folders.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -39,6 +40,8 @@ DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
   wo.fps = kControlHz;
   wo.action_kind = "joint_position";
   wo.joint_names = QposNames();
+  ExpertOptions expert = options.expert;
+  expert.tail_frames = std::max(expert.tail_frames, wo.horizon + 2);
   nlohmann::json prov = {
       {"tool", dataset::Version()},
       {"source", "d3p sim demos"},
@@ -54,13 +57,14 @@ DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
         {"keep_failures", options.keep_failures},
         {"control_hz", kControlHz},
         {"physics_dt_s", kPhysicsDt},
-        {"substeps", kSubsteps}}}};
+        {"substeps", kSubsteps},
+        {"tail_frames", expert.tail_frames}}}};
   wo.provenance_json = prov.dump();
   dataset::Writer writer = dataset::Writer::Create(path, wo);
   DemoSummary sum;
   for (int i = 0; i < options.episodes; ++i) {
     DemoResult r = RunExpert(task, options.seed + static_cast<uint64_t>(i), options.init,
-                             options.expert, options.actions);
+                             expert, options.actions);
     if (r.success) ++sum.successes;
     else ++sum.failures;
     if (r.success || options.keep_failures) {

@@ -168,6 +168,18 @@ class Script {
     out_->tool_pose.insert(out_->tool_pose.end(), ob.tool_pose.begin(), ob.tool_pose.end());
     out_->commanded.insert(out_->commanded.end(), action.begin(), action.end());
     task_.Step(action);
+    last_gripper_ = gripper;
+    if (success_frame_ < 0 && task_.Success()) success_frame_ = ep.num_frames - 1;
+  }
+
+  // After the task script: holds the last command until tail_frames frames follow the one that
+  // reached the goal (or time runs out).
+  void Tail() {
+    out_->goal_frame = success_frame_;
+    if (success_frame_ < 0) return;
+    while (out_->episode.num_frames - 1 - success_frame_ < o_.tail_frames && !OutOfTime())
+      Hold(last_gripper_, 1);
+    out_->progress = task_.Progress();
   }
 
   // Moves the commanded tool pose toward `goal` at the speed limits, one step; returns true
@@ -234,6 +246,8 @@ class Script {
   Ik ik_;
   double q_[kNumArmJoints];
   Observation obs_;
+  double last_gripper_ = 1;
+  int64_t success_frame_ = -1;
 };
 
 Vec3 SitePos(const Task::Impl& t, int site) {
@@ -315,6 +329,12 @@ void PushButton(Script& s) {
     s.MoveTo(above, 0, s.o_.max_speed_m_s, 0.01);
     for (int k = 0; k < 20 && !s.OutOfTime() && !t.success; ++k)
       s.StepToward(press, 0, s.o_.max_speed_m_s * 0.4);
+    // Press through: keep pushing for press_through steps after the button registers, so that
+    // the motion reverses only where the cap is visibly down (and green), never at the state
+    // just above it; otherwise the frames before and after the registration look alike and a
+    // policy learns to hover there (docs/closed_loop.md).
+    for (int k = 0; k < s.o_.press_through && t.success && !s.OutOfTime(); ++k)
+      s.StepToward(press, 0, s.o_.max_speed_m_s * 0.4);
     if (!t.success) s.Hold(0, 3);
     const Pose m = s.Commanded();
     Pose up{{m.pos[0], m.pos[1], top[2] + 0.06}, quat};
@@ -346,8 +366,10 @@ ActionConvention ParseActionConvention(const std::string& name) {
 
 DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptions& expert,
                      ActionConvention actions) {
-  if (expert.max_speed_m_s <= 0 || expert.max_rot_rad_s <= 0 || expert.max_attempts < 1)
-    throw std::invalid_argument("expert options: speeds must be > 0 and max_attempts >= 1");
+  if (expert.max_speed_m_s <= 0 || expert.max_rot_rad_s <= 0 || expert.max_attempts < 1 ||
+      expert.tail_frames < 0)
+    throw std::invalid_argument(
+        "expert options: speeds must be > 0, max_attempts >= 1 and tail_frames >= 0");
   task.Reset(seed, init);
   DemoResult out;
   dataset::Episode& ep = out.episode;
@@ -360,6 +382,7 @@ DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptio
     internal::OpenDrawer(script);
   else
     internal::PushButton(script);
+  script.Tail();
   return out;
 }
 

@@ -114,6 +114,13 @@ struct ExpertOptions {
   double max_speed_m_s = 0.30;     // Cartesian speed of the commanded tool point
   double max_rot_rad_s = 1.5;      // angular speed of the commanded hand orientation
   int max_attempts = 3;            // grasp / press attempts before giving up
+  // Frames recorded after the one whose action reached the goal (the arm lifts, then holds).
+  // A window needs its second frame h later, so the frames that reach the goal are training
+  // observations only when at least h frames follow them; WriteDemos raises this to the
+  // dataset's h + 2 (docs/closed_loop.md: without it a policy never learns the last approach).
+  int tail_frames = 6;
+  // push_button: steps the press continues after the button registers, before the lift.
+  int press_through = 2;
   // Fault injection for tests: open the gripper in the middle of the first pull, so the
   // expert must notice the slip and retry.
   bool inject_slip = false;
@@ -127,6 +134,7 @@ struct DemoResult {
   std::vector<float> tool_pose;         // [T, 7] x y z + quaternion x y z w
   std::vector<float> commanded;         // [T, 8] the command sent at t, whatever the convention
   int attempts = 0;          // grasp / press attempts used
+  int64_t goal_frame = -1;   // the frame whose action reached the goal (-1: never reached)
   bool success = false;
   double progress = 0;       // Task::Progress() at the end
 };

@@ -137,6 +137,7 @@ const std::vector<Field>& Fields() {
       Int("resnet_width", &TrainConfig::resnet_width),
       Int("gn_group_channels", &TrainConfig::gn_group_channels),
       Int("keypoints", &TrainConfig::keypoints),
+      Bool("trunk_maxpool", &TrainConfig::trunk_maxpool),
       Int("feature_dim", &TrainConfig::feature_dim),
       Int("fused_dim", &TrainConfig::fused_dim),
       Int("latent_hidden", &TrainConfig::latent_hidden),

@@ -111,6 +111,22 @@ TEST(Model, ViewsStartIdentical) {
   EXPECT_TRUE(torch::equal(p->unet->t1->weight, q->unet->t1->weight));  // seeded
 }
 
+// trunk_maxpool: false keeps twice the resolution: 4x4 spatial-softmax cells at 64 px, same
+// parameters (the max-pool has none), and the encoder still maps images to z.
+TEST(Model, TrunkWithoutMaxpoolSeesFourByFourCells) {
+  TrainConfig c = LoadPreset("tiny");
+  Policy with = BuildPolicy(c, 8, 8, 9);
+  c.trunk_maxpool = false;
+  Policy without = BuildPolicy(c, 8, 8, 9);
+  EXPECT_EQ(with->encoders[0]->pool->pos_x.numel(), 4);
+  EXPECT_EQ(without->encoders[0]->pool->pos_x.numel(), 16);
+  EXPECT_EQ(model::CountParameters(*with).total, model::CountParameters(*without).total);
+  torch::NoGradGuard g;
+  auto z = without->EncodeImages(torch::rand({2, 2, 3, 64, 64}));
+  EXPECT_EQ(z.size(0), 2);
+  EXPECT_EQ(z.size(1), 2 * c.feature_dim);
+}
+
 TEST(Model, DdpmStepAtZeroIsClampedX0) {
   auto s = MakeNoiseSchedule(30);
   torch::manual_seed(0);

@@ -14,6 +14,15 @@ int Successes(const std::string& name, InitMode init, int seeds, uint64_t first)
     const DemoResult r = RunExpert(task, first + i, init);
     ok += r.success;
     EXPECT_EQ(r.episode.success, r.success ? 1 : 0);
+    // The goal-reaching frame is followed by the tail (ExpertOptions::tail_frames = 6), so with
+    // h <= 6 it is a window start: a policy trained on the demo sees the last approach.
+    if (r.success) {
+      EXPECT_GE(r.goal_frame, 0);
+      if (r.episode.num_frames < task.max_steps())
+        EXPECT_GE(r.episode.num_frames - 1 - r.goal_frame, ExpertOptions{}.tail_frames);
+    } else {
+      EXPECT_EQ(r.goal_frame, -1);
+    }
     EXPECT_LE(r.episode.num_frames, task.max_steps());
   }
   return ok;
