@@ -35,9 +35,11 @@ step "d3p sim eval: 6 unseen scenes, closed loop, against the do-nothing baselin
 "$d3p" sim eval "$out/bundle" --task open_drawer -n 6 --video "$out/eval"
 "$d3p" sim eval --baseline hold --task open_drawer -n 6 | sed 's/^/baseline: /'
 echo
-echo "demo: a longer run gives more: 100 demos and the preset's 12000 steps (~20 min on 2 cores)"
-echo "      opened the drawer in 40/40 unseen scenes, Fixed and Random init (docs/closed_loop.md):"
+echo "demo: read success next to the closest approach: a flailing, untrained policy also knocks the"
+echo "      drawer open, but stays ~12 cm from the handle; a trained one comes within ~2-3 cm."
+echo "      A longer run: 100 demos and the preset's 12000 steps (~20 min on 2 cores) opened the"
+echo "      drawer in 40/40 unseen scenes like the expert, Fixed and Random (docs/closed_loop.md):"
 echo "      $d3p sim demos --task open_drawer -n 100 --image-size 64 -o d.h5 && $d3p split d.h5 --val 0.1"
 echo "      $d3p train --data d.h5 --preset tiny_sim --out run && $d3p export run -o b && $d3p sim eval b -n 40"
-echo "demo: done." Dataset $out/demos.h5, run $out/run (curves.png), bundle $out/bundle,"
+echo "demo: done. Dataset $out/demos.h5, run $out/run (curves.png), bundle $out/bundle,"
 echo "      replay plot $out/infer.png, evaluation strips in $out/eval/"

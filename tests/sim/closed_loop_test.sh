@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Issue 15, CI size: a tiny D3P policy trained for a few minutes on scripted open_drawer demos
-# beats the do-nothing controller closed loop on unseen scenes: its tool comes within a quarter
-# of the hold baseline's distance of the handle (measured: 2.6-2.8 cm against 44.2 cm), and it
-# succeeds no less often. At this size (20 demos, 2000 steps) it rarely opens the drawer yet;
-# the full-size figures (40/40) are in docs/closed_loop.md.
+# beats the do-nothing controller closed loop on unseen scenes: its tool comes within 15% of the
+# hold baseline's distance of the handle (measured: 2.6-2.8 cm against 44.2 cm; an untrained,
+# flailing policy comes to 11.8 cm), and it succeeds no less often. Success alone proves nothing
+# here: the flailing policy knocks the drawer open in 20/20 scenes (docs/closed_loop.md).
 # Usage: closed_loop_test.sh D3P WORK_DIR
 set -euo pipefail
 d3p=$1 work=$2
@@ -25,7 +25,7 @@ print(f"policy: {p['successes']}/{p['episodes']} successes, closest {100*pc:.1f}
 print(f"hold:   {h['successes']}/{h['episodes']} successes, closest {100*hc:.1f} cm, opening {100*hp:.1f} cm")
 ok = True
 if h["successes"] != 0: print("FAIL: the hold baseline succeeded"); ok = False
-if not pc < 0.25 * hc: print("FAIL: the policy came no nearer the handle than a quarter of the hold distance"); ok = False
+if not pc < 0.15 * hc: print("FAIL: the policy came no nearer the handle than 15% of the hold distance"); ok = False
 if pp < hp - 0.005: print("FAIL: the policy left the drawer more closed than holding still"); ok = False
 if p["successes"] < h["successes"]: print("FAIL: fewer successes than holding still"); ok = False
 sys.exit(0 if ok else 1)
