@@ -12,8 +12,9 @@ systems:
   - {name: recon, label: "recon. loss", preset: recon}
   - {name: no_switch, label: "w/o switch", preset: no_switch}
   - {name: rp_aggr, label: "rp. Aggr.", preset: paper, eval: {aggregation: lowest_loss}}
-  # - LSTM policy: not implemented in d3p (no preset)
-  # - consistency model: not implemented in d3p (no preset)
+  # The paper's two other Table III rows, "DKO replaced by LSTM" and the consistency-model
+  # student D3P-CM, are systems d3p does not have yet (issue 16); add their rows here with the
+  # presets that issue brings.
 tasks: [push_button, open_drawer]
 train_seeds: [0, 1, 2]
 demos: [80]
