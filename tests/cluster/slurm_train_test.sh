@@ -13,15 +13,7 @@ mode=$1 d3p=$2 src=$3 work=$4
 eval "$("$src/slurm/local.sh" env)"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAILED: $*"; for f in "$work"/*.log; do echo "== $f"; tail -40 "$f"; done; exit 1; }
-wait_gone() {  # wait_gone JOB SECONDS
-  local i
-  for i in $(seq $(($2 * 5))); do
-    [[ -z $(squeue -h -j "$1" 2>/dev/null) ]] && return 0
-    sleep 0.2
-  done
-  scancel "$1"
-  fail "job $1 still queued or running after $2 s"
-}
+source "$src/tests/cluster/slurm_lib.sh"  # wait_gone
 # log_steps RUN: the step of every row of RUN/log.jsonl, space-separated
 log_steps() {
   /usr/bin/python3 -c "import json, sys

@@ -11,15 +11,7 @@ d3p=$1 src=$2 work=$3
 eval "$("$src/slurm/local.sh" env)"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAILED: $*"; for f in "$work"/out/slurm/*.log; do echo "== $f"; tail -20 "$f"; done; exit 1; }
-wait_gone() {  # wait_gone JOB SECONDS
-  local i
-  for i in $(seq $(($2 * 5))); do
-    [[ -z $(squeue -h -j "$1" 2>/dev/null) ]] && return 0
-    sleep 0.2
-  done
-  scancel "$1"
-  fail "job $1 still queued or running after $2 s"
-}
+source "$src/tests/cluster/slurm_lib.sh"  # wait_gone
 cat > s.yaml <<'EOF2'
 name: slurm_two
 systems:
