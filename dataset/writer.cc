@@ -21,7 +21,9 @@ using namespace hdf5;  // NOLINT: the HDF5 layer's helpers
 std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level) {
   // One compression context and one worst-case scratch buffer per thread: a fresh context per
   // frame costs more than compressing a small frame, and returning a buffer sized for the worst
-  // case would keep about twice the raw bytes alive per frame. Same bytes as ZSTD_compress.
+  // case would keep about twice the raw bytes alive per frame. Every frame carries zstd's
+  // content checksum (XXH64), so a flipped byte anywhere in a chunk fails to decode instead of
+  // giving other pixels (schemas/dataset_v1.md).
   struct Scratch {
     std::unique_ptr<ZSTD_CCtx, size_t (*)(ZSTD_CCtx*)> cctx{ZSTD_createCCtx(), ZSTD_freeCCtx};
     std::vector<uint8_t> buffer;
@@ -30,7 +32,11 @@ std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level) {
   if (!scratch.cctx) throw std::runtime_error("zstd: cannot create a compression context");
   size_t bound = ZSTD_compressBound(size);
   if (scratch.buffer.size() < bound) scratch.buffer.resize(bound);
-  size_t n = ZSTD_compressCCtx(scratch.cctx.get(), scratch.buffer.data(), bound, data, size, level);
+  ZSTD_CCtx* cctx = scratch.cctx.get();
+  ZSTD_CCtx_reset(cctx, ZSTD_reset_session_and_parameters);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, level);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 1);
+  size_t n = ZSTD_compress2(cctx, scratch.buffer.data(), bound, data, size);
   if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
   return std::vector<uint8_t>(scratch.buffer.begin(), scratch.buffer.begin() + n);
 }

@@ -11,7 +11,8 @@
 
 namespace d3p::dataset::internal {
 
-// zstd of a buffer at `level`, the bytes ZSTD_compress gives (H5Dwrite_chunk's input).
+// zstd of a buffer at `level`, one frame with its content size and content checksum
+// (H5Dwrite_chunk's input).
 std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level);
 
 // One episode whose image frames are already zstd-compressed chunks.

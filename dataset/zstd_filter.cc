@@ -49,8 +49,13 @@ size_t ZstdFilter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[], 
   size_t cap = ZSTD_compressBound(nbytes);
   void* out = malloc(cap);
   if (!out) return 0;
-  size_t n = ZSTD_compress(out, cap, *buf, nbytes, level);
-  if (ZSTD_isError(n)) {
+  // One frame with its content size and content checksum: a damaged chunk fails to decode.
+  ZSTD_CCtx* cctx = ZSTD_createCCtx();
+  size_t n = cctx ? ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, level) : 1;
+  if (cctx && !ZSTD_isError(n)) n = ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 1);
+  if (cctx && !ZSTD_isError(n)) n = ZSTD_compress2(cctx, out, cap, *buf, nbytes);
+  if (cctx) ZSTD_freeCCtx(cctx);
+  if (!cctx || ZSTD_isError(n)) {
     free(out);
     return 0;
   }

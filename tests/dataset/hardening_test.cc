@@ -274,5 +274,52 @@ TEST_P(OtherImageLayouts, AreReadValidatedAndMerged) {
 
 INSTANTIATE_TEST_SUITE_P(UnfilteredAndDeflate, OtherImageLayouts, ::testing::Values(false, true));
 
+// ---- 8. one flipped byte in a stored chunk ----
+
+// Flips one byte in the middle of the stored chunk of `object` that holds row `row`.
+void FlipByteInChunk(const std::string& path, const std::string& object, hsize_t row) {
+  haddr_t addr = 0;
+  hsize_t size = 0;
+  {
+    hdf5::Lock lock;
+    hdf5::File f = hdf5::OpenFile(path, hdf5::Mode::kRead);
+    hdf5::Handle d(H5Dopen2(f, object.c_str(), H5P_DEFAULT));
+    ASSERT_TRUE(d.valid()) << object;
+    hsize_t offset[4] = {row, 0, 0, 0};
+    unsigned mask = 0;
+    ASSERT_GE(H5Dget_chunk_info_by_coord(d, offset, &mask, &addr, &size), 0) << object;
+    ASSERT_GT(size, 16u);
+  }
+  std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
+  io.seekg(std::streamoff(addr + size / 2));
+  char c = 0;
+  io.get(c);
+  io.seekp(std::streamoff(addr + size / 2));
+  io.put(static_cast<char>(c ^ 0x10));
+  ASSERT_TRUE(io.good());
+}
+
+TEST_F(Hardening, FlippedByteInAnImageChunkIsCorruption) {
+  FlipByteInChunk(path_, "/frames/images/cam0", 2);
+  EXPECT_NE(Problems(path_).find("/frames/images/cam0: 1 corrupt frames; first: frame 2"),
+            std::string::npos)
+      << Problems(path_);
+  Reader r(path_);
+  std::vector<uint8_t> px;
+  r.ReadImage(0, 1, &px);  // its neighbours still read
+  std::string m = ErrorOf([&] { r.ReadImage(0, 2, &px); });
+  EXPECT_NE(m.find(path_), std::string::npos) << m;
+  EXPECT_NE(m.find("frame 2"), std::string::npos) << m;
+  EXPECT_NE(m.find("checksum"), std::string::npos) << m;
+}
+
+TEST_F(Hardening, FlippedByteInTheTimestampChunkIsCorruption) {
+  FlipByteInChunk(path_, "/frames/timestamp_ns", 0);
+  std::string p = Problems(path_);
+  EXPECT_NE(p.find("/frames/timestamp_ns"), std::string::npos) << p;
+  std::string m = ErrorOf([&] { Reader r(path_); });
+  EXPECT_NE(m.find(path_), std::string::npos) << m;
+}
+
 }  // namespace
 }  // namespace d3p::dataset
