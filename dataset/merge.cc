@@ -1,3 +1,6 @@
+#include <zstd.h>
+
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -54,6 +57,18 @@ bool IsZstdFrame(const std::vector<uint8_t>& b) {
   return b.size() >= 4 && b[0] == 0x28 && b[1] == 0xB5 && b[2] == 0x2F && b[3] == 0xFD;
 }
 
+// True when `chunk` decodes to exactly `bytes` bytes (its content checksum, when it has one,
+// verified by zstd): merge copies chunks without recompressing, so it decodes each once to
+// never copy a damaged one.
+bool DecodesTo(const std::vector<uint8_t>& chunk, size_t bytes) {
+  thread_local std::unique_ptr<ZSTD_DCtx, size_t (*)(ZSTD_DCtx*)> dctx(ZSTD_createDCtx(),
+                                                                       ZSTD_freeDCtx);
+  thread_local std::vector<uint8_t> scratch;
+  scratch.resize(bytes);
+  size_t n = ZSTD_decompressDCtx(dctx.get(), scratch.data(), bytes, chunk.data(), chunk.size());
+  return !ZSTD_isError(n) && n == bytes;
+}
+
 }  // namespace
 
 void Merge(const std::vector<std::string>& inputs, const std::string& out,
@@ -69,6 +84,18 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
   }
   std::vector<DatasetInfo> infos;
   for (const std::string& in : inputs) {
+    // Everything but the images is checked before anything is written (the image chunks are
+    // checked as they are copied): an invalid input never becomes a valid-looking output.
+    ValidateOptions vo;
+    vo.check_images = false;
+    std::vector<Problem> problems = Validate(in, vo);
+    if (!problems.empty())
+      throw std::invalid_argument(in + ": not a valid dataset, not merged: " +
+                                  problems.front().object + ": " + problems.front().message +
+                                  (problems.size() > 1
+                                       ? " (and " + std::to_string(problems.size() - 1) +
+                                             " more; run d3p validate " + in + ")"
+                                       : ""));
     infos.push_back(ReadInfo(in));
     std::string diff = Difference(infos.front(), infos.back());
     if (!diff.empty())
@@ -128,6 +155,10 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
           if (!raw_ok || !IsZstdFrame(chunk)) {
             reader.ReadImage(static_cast<int>(c), ep.start + t, &pixels);
             chunk = internal::ZstdCompress(pixels.data(), pixels.size(), wo.zstd_level);
+          } else if (!DecodesTo(chunk, size_t(cams[c].height) * cams[c].width * 3)) {
+            throw std::runtime_error(inputs[i] + ": /frames/images/" + cams[c].name + ": frame " +
+                                     std::to_string(ep.start + t) +
+                                     ": corrupt zstd chunk, not merged");
           }
         }
       }

@@ -321,5 +321,34 @@ TEST_F(Hardening, FlippedByteInTheTimestampChunkIsCorruption) {
   EXPECT_NE(m.find(path_), std::string::npos) << m;
 }
 
+// ---- 9. merge copies nothing it has not checked ----
+
+TEST_F(Hardening, MergeRefusesAnInvalidInputAndWritesNothing) {
+  std::filesystem::copy_file(path_, dir_ / "good.h5");
+  Edit([&](hid_t f) {
+    hdf5::File view(path_, hdf5::Handle(H5Iget_file_id(f)));
+    std::vector<int64_t> ts = hdf5::ReadInt64s(view, "/frames/timestamp_ns");
+    ts[8] = ts[7];  // episode 1 frame 3 does not advance
+    hdf5::WriteInt64s(f, "/frames/timestamp_ns", ts);
+  });
+  std::string m = ErrorOf([&] { Merge({dir_ / "good.h5", path_}, dir_ / "m.h5"); });
+  EXPECT_NE(m.find(path_ + ": not a valid dataset, not merged: /frames/timestamp_ns"),
+            std::string::npos)
+      << m;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "m.h5"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "m.h5.partial"));
+}
+
+TEST_F(Hardening, MergeRefusesACorruptImageChunkAndWritesNothing) {
+  std::filesystem::copy_file(path_, dir_ / "good.h5");
+  FlipByteInChunk(path_, "/frames/images/cam1", 7);
+  std::string m = ErrorOf([&] { Merge({dir_ / "good.h5", path_}, dir_ / "m.h5"); });
+  EXPECT_NE(m.find(path_ + ": /frames/images/cam1: frame 7: corrupt zstd chunk"),
+            std::string::npos)
+      << m;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "m.h5"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "m.h5.partial"));
+}
+
 }  // namespace
 }  // namespace d3p::dataset
