@@ -61,6 +61,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 set(OpenGL_GL_PREFERENCE GLVND)
 find_package(OpenGL REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)  # ingest/png.cc: PNG decoding with d3p's own warning handler
 if(D3P_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()

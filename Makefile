@@ -10,7 +10,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := \
   cmake g++ make pkg-config git \
   libhdf5-dev hdf5-tools libzstd-dev liblz4-dev libbz2-dev libsqlite3-dev \
-  libopencv-dev libeigen3-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev \
+  libopencv-dev libpng-dev libeigen3-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev \
   libgtest-dev libgmock-dev \
   libtorch-dev libgloo-dev libonnx-dev libprotobuf-dev protobuf-compiler \
   cyclonedds-dev cyclonedds-tools libmujoco-dev libosmesa6-dev \

@@ -171,9 +171,10 @@ bool FetchChunk(const std::string& path, const std::string& object, hid_t dset, 
 void Reader::ReadRawChunk(int camera, int64_t frame, std::vector<uint8_t>* out) const {
   const Impl& m = *impl_;
   if (camera < 0 || camera >= static_cast<int>(m.images.size()))
-    throw std::out_of_range("camera " + std::to_string(camera) + " does not exist");
+    throw std::out_of_range(m.path + ": camera " + std::to_string(camera) + " does not exist");
   if (frame < 0 || frame >= m.info.num_frames)
-    throw std::out_of_range("frame " + std::to_string(frame) + " does not exist");
+    throw std::out_of_range(m.path + ": frame " + std::to_string(frame) + " does not exist (" +
+                            std::to_string(m.info.num_frames) + " frames)");
   const std::string object = internal::kImages + m.info.cameras[camera].name;
   if (m.fast_chunks[camera] != ChunkPath::kZstd)
     Fail(m.path, object, "not stored as one zstd chunk per frame");
@@ -184,12 +185,13 @@ void Reader::ReadRawChunk(int camera, int64_t frame, std::vector<uint8_t>* out) 
 void Reader::ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) const {
   const Impl& m = *impl_;
   if (camera < 0 || camera >= static_cast<int>(m.images.size()))
-    throw std::out_of_range("camera " + std::to_string(camera) + " does not exist");
+    throw std::out_of_range(m.path + ": camera " + std::to_string(camera) + " does not exist");
   const CameraInfo& cam = m.info.cameras[camera];
   const size_t bytes = size_t(cam.height) * cam.width * 3;
   out->resize(bytes);
   if (frame < 0 || frame >= m.info.num_frames)
-    throw std::out_of_range("frame " + std::to_string(frame) + " does not exist");
+    throw std::out_of_range(m.path + ": frame " + std::to_string(frame) + " does not exist (" +
+                            std::to_string(m.info.num_frames) + " frames)");
   if (m.fast_chunks[camera] != ChunkPath::kHdf5) {
     thread_local std::vector<uint8_t> raw;
     const std::string object = internal::kImages + cam.name;

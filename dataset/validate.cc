@@ -28,7 +28,14 @@ class Checker {
       return true;
     } catch (const std::exception& e) {
       std::string msg = e.what();
-      // ReadInfo-style messages start with "PATH: OBJECT: "; keep the last part.
+      // ReadInfo-style messages are "PATH: /OBJECT: WHAT": the problem belongs to the object
+      // they name (a missing /frames/qpos is that object's problem, not the root's).
+      size_t at = msg.find(": /");
+      size_t end = at == std::string::npos ? at : msg.find(": ", at + 2);
+      if (end != std::string::npos) {
+        Add(msg.substr(at + 2, end - at - 2), msg.substr(end + 2));
+        return false;
+      }
       size_t cut = msg.rfind(": ");
       Add(object, cut == std::string::npos ? msg : msg.substr(cut + 2));
       return false;

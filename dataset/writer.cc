@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
@@ -47,7 +49,16 @@ void CopyFile(const std::string& from, const std::string& to) {
   std::ofstream out(to, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error(to + ": cannot create");
   out << in.rdbuf();
-  if (!out) throw std::runtime_error(to + ": write failed (disk full?)");
+  // The stream buffers: a full disk may show only at the final flush, so flush and close
+  // explicitly and compare sizes (otherwise the short copy reads later as a corrupt file).
+  out.flush();
+  out.close();
+  std::error_code ec;
+  const auto want = std::filesystem::file_size(from, ec);
+  const auto got = ec ? 0 : std::filesystem::file_size(to, ec);
+  if (!out || ec || got != want)
+    throw std::runtime_error(to + ": write failed after " + std::to_string(got) + " of " +
+                             std::to_string(want) + " bytes (disk full or file-size limit?)");
 }
 
 void CheckName(const std::string& what, const std::string& name) {
@@ -259,9 +270,17 @@ std::vector<std::vector<uint8_t>> WriterCore::CompressCamera(const CameraFrames&
   int threads = options_.threads > 0 ? options_.threads
                                      : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min<int>(threads, static_cast<int>(frames)));
+  // A worker's exception (std::bad_alloc included) is carried to the caller, never escapes
+  // its thread (which would terminate the process).
+  std::vector<std::exception_ptr> errors(threads);
   auto work = [&](int k) {
-    for (int64_t i = k; i < frames; i += threads)
-      out[i] = ZstdCompress(cam.pixels.data() + i * frame_bytes, frame_bytes, options_.zstd_level);
+    try {
+      for (int64_t i = k; i < frames; i += threads)
+        out[i] =
+            ZstdCompress(cam.pixels.data() + i * frame_bytes, frame_bytes, options_.zstd_level);
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
   };
   if (threads == 1) {
     work(0);
@@ -270,6 +289,8 @@ std::vector<std::vector<uint8_t>> WriterCore::CompressCamera(const CameraFrames&
     for (int k = 0; k < threads; ++k) pool.emplace_back(work, k);
     for (std::thread& th : pool) th.join();
   }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   return out;
 }
 
@@ -352,6 +373,19 @@ void WriterCore::Write() {
     WriteAttrString(g, "pad_mode", PadModeName(options_.pad_mode));
   }
   auto write_stats = [&](const std::string& stream, const std::vector<float>& x, int dim) {
+    // A NaN or Inf is named by episode and frame here (the stats would fail on it anyway).
+    for (size_t i = 0; i < x.size(); ++i) {
+      if (std::isfinite(x[i])) continue;
+      const int64_t row = static_cast<int64_t>(i) / dim;
+      size_t e = 0;
+      while (e + 1 < episodes_.size() && episodes_[e + 1].start <= row) ++e;
+      const EpisodeInfo& ep = episodes_[e];
+      throw std::invalid_argument(
+          path_ + ": " + stream + " of episode " + std::to_string(e) +
+          (ep.source.empty() ? "" : " (" + ep.source + ")") + " frame " +
+          std::to_string(row - ep.start) + " dim " + std::to_string(i % dim) + " is " +
+          (std::isnan(x[i]) ? "NaN" : "infinite") + "; a dataset holds finite values only");
+    }
     Stats s = ComputeStats(x, num_frames_, dim);
     std::string base = kStats + stream + "/";
     const int64_t d = dim;

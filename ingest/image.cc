@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "ingest/png.h"
+
 namespace d3p::ingest::internal {
 namespace {
 
@@ -339,8 +341,8 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
   cv::Mat buf(1, static_cast<int>(n), CV_8U, const_cast<uint8_t*>(d));
   cv::Mat img;
   if (depth) {
-    img = cv::imdecode(buf, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-    if (img.empty()) throw std::runtime_error("cannot decode the compressedDepth PNG");
+    if (!png) throw std::runtime_error("compressedDepth image is not a PNG");
+    img = DecodePng(d, n, PngMode::kGrayAnyDepth, "compressedDepth image");
     if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 256.0);
     return Finish(img, t, cv::COLOR_GRAY2RGB);
   }
@@ -351,6 +353,10 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
   // this thread's recycled block: no large allocation (and no fresh zeroed pages) per frame.
   cv::Mat decoded;
   decoded.allocator = &RecyclingAllocator::ForThisThread();
+  if (png) {
+    img = DecodePng(d, n, PngMode::kColor, "compressed image");  // libpng quiet (ingest/png.h)
+    return Finish(img, t, cv::COLOR_BGR2RGB);
+  }
   img = cv::imdecode(buf, flag, &decoded);
   if (img.empty() || decoded.empty())
     throw std::runtime_error(std::string("cannot decode the ") + (jpeg ? "JPEG" : "PNG") + " data (" +

@@ -13,7 +13,8 @@
 #
 # Needs root (slurmd launches jobs as the submitting user; munged runs as the `munge` user) and
 # Debian's slurm-wlm + munge (`make deps`). Ports: D3P_SLURM_PORT (slurmctld, default 6817) and
-# the next one (slurmd). Facts: /work/shared/reference/verified_here.md "Slurm".
+# the next one (slurmd); when the default pair is taken (another Slurm runs), the first free
+# pair above it. Facts: /work/shared/reference/verified_here.md "Slurm".
 set -euo pipefail
 
 STATE=${D3P_SLURM_STATE:-/tmp/d3p-slurm}
@@ -118,6 +119,30 @@ wait_idle() {
   die "node $NODE not ready after 20 s (state '${state:-none}'); see $STATE/log/"
 }
 
+in_use() {  # in_use PORT: something listens on 127.0.0.1:PORT
+  (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null
+}
+
+# Another Slurm (the machine's own, or a second state folder) may hold the default ports: then
+# its daemons would make ours exit at start. An explicit D3P_SLURM_PORT that is taken is an
+# error saying so; the default moves to the first free pair above it.
+pick_ports() {
+  if ! in_use "$PORT" && ! in_use $((PORT + 1)); then return 0; fi
+  if [[ -n ${D3P_SLURM_PORT:-} ]]; then
+    die "port $PORT or $((PORT + 1)) (D3P_SLURM_PORT) is in use by another process (another" \
+        "slurmctld or slurmd?): set D3P_SLURM_PORT to a free pair"
+  fi
+  local p
+  for p in $(seq 6819 2 6999); do
+    if ! in_use "$p" && ! in_use $((p + 1)); then
+      echo "slurm/local.sh: ports $PORT-$((PORT + 1)) are in use (another Slurm?); using $p-$((p + 1))"
+      PORT=$p
+      return 0
+    fi
+  done
+  die "ports 6817-7000 are all in use: set D3P_SLURM_PORT to a free pair"
+}
+
 cmd_start() {
   need_tools start
   if running; then
@@ -125,6 +150,7 @@ cmd_start() {
     return 0
   fi
   mkdir -p "$STATE"
+  pick_ports
   write_conf
   start_munge
   export SLURM_CONF=$CONF

@@ -1,5 +1,7 @@
 // d3p: from raw demonstrations to a deployable D3P policy. See README.md.
 #include <iostream>
+#include <new>
+#include <string>
 
 #include "tools/cli.h"
 #ifdef D3P_WITH_TORCH
@@ -45,6 +47,15 @@ int main(int argc, char** argv) {
     return 1;
   } catch (const d3p::tools::ExitStatus& e) {
     return e.code;
+  } catch (const std::bad_alloc&) {
+    // Allocations are bounded by what the input can hold; one still failing means the machine
+    // has too little memory for this input (or a limit the input escaped): say which run.
+    std::string cmd = "d3p";
+    for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
+    std::cerr << "error: out of memory running `" << cmd
+              << "` (the input needs more memory than this machine has, or declares more data "
+                 "than it holds)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

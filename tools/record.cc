@@ -98,7 +98,14 @@ void AddRecordCommand(CLI::App& app) {
         std::cout << "  " << t.topic << " (" << (t.type.empty() ? "not seen" : t.type) << "): "
                   << t.recorded << " recorded, " << t.lost << " lost\n";
     }
-    if (written == 0 && !r.episodes.empty()) throw ExitStatus{1};
+    if (written == 0 && !r.episodes.empty()) {
+      std::string why;
+      for (const auto& e : r.episodes)
+        if (why.empty() && !e.error.empty()) why = e.error;
+      throw std::runtime_error(o->rec.ingest.output + ": none of the " +
+                               std::to_string(r.episodes.size()) +
+                               " recorded episodes was written" + (why.empty() ? "" : ": " + why));
+    }
   });
 }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iomanip>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -193,14 +194,19 @@ const std::vector<Field>& Fields() {
   return fields;
 }
 
+// A value as a user wrote it: -1 for a count, not -1.000000; 1e-05 for a rate.
+std::string Num(double v) {
+  std::ostringstream o;
+  o << std::setprecision(12) << v;
+  return o.str();
+}
 void Positive(const std::string& key, double v) {
-  if (!(v > 0)) throw std::invalid_argument("config key '" + key + "': must be > 0, got " +
-                                            std::to_string(v));
+  if (!(v > 0))
+    throw std::invalid_argument("config key '" + key + "': must be > 0, got " + Num(v));
 }
 void NonNegative(const std::string& key, double v) {
   if (!(v >= 0) || !std::isfinite(v))
-    throw std::invalid_argument("config key '" + key + "': must be >= 0, got " +
-                                std::to_string(v));
+    throw std::invalid_argument("config key '" + key + "': must be >= 0, got " + Num(v));
 }
 
 // Upper bounds of ValidateConfig (docs/train.md lists them).
@@ -212,8 +218,7 @@ constexpr size_t kMaxCameras = 16, kMaxLevels = 8;
 void AtMost(const std::string& key, double v, double most) {
   if (v > most)
     throw std::invalid_argument("config key '" + key + "': must be <= " +
-                                std::to_string(static_cast<long long>(most)) + ", got " +
-                                std::to_string(static_cast<long long>(v)));
+                                Num(most) + ", got " + Num(v));
 }
 
 }  // namespace

@@ -14,22 +14,35 @@
 #include "base/base.h"
 #include "dataset/hdf5.h"
 #include "ingest/image.h"
+#include "ingest/png.h"
 
 namespace d3p::ingest::internal::sim {
 namespace fs = std::filesystem;
 
 // Refuses a FIFO (it would block OpenCV) and an image whose header declares more pixels than
 // d3p decodes (ingest/image.h), before OpenCV reads it.
-static void CheckImageFile(const std::string& path) {
+// Returns the file's bytes.
+static std::vector<uint8_t> CheckImageFile(const std::string& path) {
   base::RequireRegularFile(path);
   std::ifstream f(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   CheckCompressedImageSize(bytes.data(), bytes.size(), path);
+  return bytes;
+}
+
+// OpenCV's imdecode for JPEG and the rest; d3p's libpng reader (ingest/png.h) for PNG, so
+// libpng's warnings never reach stderr.
+static cv::Mat Decode(const std::vector<uint8_t>& bytes, int cv_flag, PngMode png_mode,
+                      const std::string& where) {
+  if (IsPng(bytes.data(), bytes.size()))
+    return DecodePng(bytes.data(), bytes.size(), png_mode, where);
+  if (bytes.size() > 0x7fffffff) throw std::runtime_error(where + ": image larger than 2 GiB");
+  cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<uint8_t*>(bytes.data()));
+  return cv::imdecode(buf, cv_flag);
 }
 
 Image ReadColorFile(const std::string& path) {
-  CheckImageFile(path);
-  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  cv::Mat bgr = Decode(CheckImageFile(path), cv::IMREAD_COLOR, PngMode::kColor, path);
   if (bgr.empty()) throw std::runtime_error(path + ": cannot read or decode the image");
   Image im;
   im.height = bgr.rows;
@@ -42,8 +55,13 @@ Image ReadColorFile(const std::string& path) {
 
 Image DecodeImageBytes(const uint8_t* data, size_t size, const std::string& where) {
   CheckCompressedImageSize(data, size, where);
-  cv::Mat buf(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data));
-  cv::Mat m = cv::imdecode(buf, cv::IMREAD_COLOR);
+  cv::Mat m;  // OpenCV's "BGR", which is the order the encoder was handed
+  if (IsPng(data, size)) {
+    m = DecodePng(data, size, PngMode::kColor, where);
+  } else {
+    cv::Mat buf(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data));
+    m = cv::imdecode(buf, cv::IMREAD_COLOR);
+  }
   if (m.empty()) throw std::runtime_error(where + ": cannot decode the image bytes");
   Image im;
   im.height = m.rows;
@@ -54,8 +72,7 @@ Image DecodeImageBytes(const uint8_t* data, size_t size, const std::string& wher
 
 std::vector<float> ReadDepthPng(const std::string& path, double near_m, double far_m, int* height,
                                 int* width) {
-  CheckImageFile(path);
-  cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
+  cv::Mat m = Decode(CheckImageFile(path), cv::IMREAD_UNCHANGED, PngMode::kUnchanged, path);
   if (m.empty()) throw std::runtime_error(path + ": cannot read or decode the depth PNG");
   if (m.depth() != CV_8U || (m.channels() != 3 && m.channels() != 4))
     throw std::runtime_error(path + ": depth PNG has " + std::to_string(m.channels()) +

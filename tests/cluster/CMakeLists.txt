@@ -18,6 +18,10 @@ set_tests_properties(slurm_start PROPERTIES FIXTURES_SETUP slurm LABELS "slurm;c
                      TIMEOUT 60 RESOURCE_LOCK slurm)
 set_tests_properties(slurm_stop PROPERTIES FIXTURES_CLEANUP slurm LABELS "slurm;cluster"
                      TIMEOUT 60 RESOURCE_LOCK slurm)
+add_test(NAME slurm_ports_taken
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_ports_test.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR}/test-work/slurm_ports)
+set_tests_properties(slurm_ports_taken PROPERTIES LABELS "slurm;cluster" TIMEOUT 60)
 add_test(NAME slurm_ingest_array
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_ingest_test.sh $<TARGET_FILE:d3p>
                  ${PROJECT_SOURCE_DIR} ${D3P_SIM_FIXTURES_PY}

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -348,6 +349,39 @@ TEST_F(Hardening, MergeRefusesACorruptImageChunkAndWritesNothing) {
       << m;
   EXPECT_FALSE(std::filesystem::exists(dir_ / "m.h5"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "m.h5.partial"));
+}
+
+// ---- 10. a NaN already in a file an append rewrites is named by file, episode and frame ----
+
+TEST_F(Hardening, AppendOntoANonFiniteValueNamesEpisodeAndFrameAndKeepsTheFile) {
+  Edit([&](hid_t f) {  // in place: episode 1 (test#10) frame 3 (row 8) dim 1
+    hdf5::Handle d(H5Dopen2(f, "/frames/action", H5P_DEFAULT));
+    hdf5::Handle space(H5Dget_space(d));
+    hsize_t start[2] = {8, 1}, count[2] = {1, 1}, one = 1;
+    H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    hdf5::Handle mem(H5Screate_simple(1, &one, nullptr));
+    const float nan = std::nanf("");
+    ASSERT_GE(H5Dwrite(d, H5T_NATIVE_FLOAT, mem, space, H5P_DEFAULT, &nan), 0);
+  });
+  const std::string before = Bytes(path_);
+  std::string m = ErrorOf([&] {
+    Writer w = Writer::Append(path_);
+    w.Add(MakeEpisode(4, 20));
+    w.Finish();
+  });
+  EXPECT_NE(m.find(path_ + ": action of episode 1 (test#10) frame 3 dim 1 is NaN"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(Bytes(path_), before);
+  EXPECT_FALSE(std::filesystem::exists(path_ + ".partial"));
+}
+
+// ---- 11. a missing stream is that stream's problem ----
+
+TEST_F(Hardening, MissingQposIsAProblemOfFramesQpos) {
+  Edit([](hid_t f) { hdf5::DeleteIfExists(f, "/frames/qpos"); });
+  std::string p = Problems(path_);
+  EXPECT_EQ(p.rfind("/frames/qpos: no such dataset", 0), 0u) << p;
 }
 
 }  // namespace

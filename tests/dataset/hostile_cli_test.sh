@@ -61,5 +61,18 @@ for k in 1 2 4 8; do
   check "synth, limit $((size - k)) KB: no partial" test ! -e x.h5.partial
 done
 
+# ... and in split, which rewrites its input through a copy: the copy's short write is reported
+# as such (not as a corrupt file later), and the dataset is untouched.
+fails_with "split past ulimit -f" "a.h5.partial: write failed after [0-9]+ of [0-9]+ bytes" \
+  bash -c "ulimit -f $((size / 2)); exec '$d3p' split a.h5 --val 0.5 --seed 0"
+check "split: input untouched" cmp -s a.h5 a.orig
+check "split: no partial" test ! -e a.h5.partial
+
+# 9. Out of memory (an episode of 400 1024x1024 frames under a 1.5 GB address-space limit): one
+# error line naming the run, not `error: std::bad_alloc` or an abort from a worker thread.
+fails_with "synth out of memory" "out of memory running \`d3p synth -o big.h5" \
+  bash -c "ulimit -v 1500000; exec '$d3p' synth -o big.h5 --episodes 2 --image-size 1024 --min-frames 400 --max-frames 400"
+check "out of memory: no partial" test ! -e big.h5.partial
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -111,6 +111,8 @@ st=0; wait "$rp" || st=$?
 grep -q "offers type 'std_msgs::msg::dds_::String_', which the camera extra topic cannot take" rec5.err \
   || fail "unknown type not reported"
 grep -q "episode 0 stopped" rec5.err || fail "recording did not go on"
+grep -qE "^error: bad.h5: none of the [0-9]+ recorded episodes was written: " rec5.err \
+  || fail "exit 1 without an error: line"
 [ ! -e bad.h5 ] || fail "bad.h5 written"
 echo "== 6. keys on a terminal: space starts, Enter stops, q quits"
 $py "$src/keys.py" "$d3p" "$dom" keys.h5 teleop.mcap "${map[@]}" || fail "keys"

@@ -33,9 +33,9 @@ expect_error() {
 t=("$d3p" train --preset tiny --data data.h5 --out run --set workers=1)
 
 # Negative or zero flags: errors naming the key, not the preset's values.
-expect_error "config key 'steps': must be > 0, got -1" "${t[@]}" --steps -1
-expect_error "config key 'steps': must be > 0, got 0" "${t[@]}" --steps 0
-expect_error "config key 'batch_size': must be > 0, got -4" "${t[@]}" --batch-size -4
+expect_error "config key 'steps': must be > 0, got -1$" "${t[@]}" --steps -1
+expect_error "config key 'steps': must be > 0, got 0$" "${t[@]}" --steps 0
+expect_error "config key 'batch_size': must be > 0, got -4$" "${t[@]}" --batch-size -4
 expect_error "--seed -1: config key 'seed' must be >= 0" "${t[@]}" --seed -1
 expect_error "config key 'steps'" "$d3p" train --preset tiny --count-params --steps -1
 # No sanity bound before.
