@@ -3,6 +3,7 @@ d3p_module(dataset
           merge.cc synthetic.cc bench.cc
   PRIVATE_DEPS d3p::base HDF5::HDF5 PkgConfig::ZSTD Threads::Threads nlohmann_json::nlohmann_json)
 target_link_libraries(d3p_dataset PUBLIC Threads::Threads)
+target_sources(d3p_dataset PRIVATE lint.cc lint_rules.cc filter.cc)  # d3p lint, d3p filter
 
 # The standalone HDF5 filter plugin for h5py / h5dump / HDFView (HDF5_PLUGIN_PATH).
 add_library(d3p_h5zstd MODULE zstd_plugin.cc zstd_filter.cc)

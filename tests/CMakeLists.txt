@@ -1,6 +1,7 @@
 include(GoogleTest)
 add_subdirectory(base)
 add_subdirectory(dataset)
+add_subdirectory(quality)  # d3p lint, d3p filter
 add_subdirectory(ingest/sim)
 add_subdirectory(ingest)
 add_subdirectory(record)

@@ -1,6 +1,7 @@
 add_executable(d3p main.cc cli.cc synth.cc info.cc validate.cc stats.cc split.cc merge.cc
                bench_loader.cc augment_preview.cc bench_augment.cc
                ingest.cc topics.cc bench_ingest.cc)
+target_sources(d3p PRIVATE lint.cc filter.cc bench_lint.cc)  # d3p lint, filter, bench lint
 target_sources(d3p PRIVATE mapping_flags.cc record.cc replay_dds.cc bench_record.cc)
 target_link_libraries(d3p PRIVATE d3p::record)
 target_include_directories(d3p PRIVATE ${PROJECT_SOURCE_DIR})

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "tools/cli.h"
+#include "tools/lint_commands.h"  // d3p lint, filter, bench lint
 #ifdef D3P_WITH_TORCH
 #include "tools/study.h"
 #endif
@@ -28,6 +29,9 @@ int main(int argc, char** argv) {
   d3p::tools::AddRecordCommand(app);
   d3p::tools::AddReplayDdsCommand(app);
   d3p::tools::AddBenchRecordCommand(*app.get_subcommand("bench"));
+  d3p::tools::AddLintCommand(app);
+  d3p::tools::AddFilterCommand(app);
+  d3p::tools::AddBenchLintCommand(*app.get_subcommand("bench"));
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
   d3p::tools::AddExportCommand(app);
