@@ -1,5 +1,7 @@
 #include <zstd.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -245,6 +247,33 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
         } else if (nfilters > 1) {
           per_frame = false;
         }
+      }
+      // A file declaring far more frames than it stores (an unwritten [1e9, H, W, 3]) is told
+      // at once from its chunk count, not after a billion lookups.
+      std::string missing;
+      {
+        Handle dcpl(H5Dget_create_plist(d));
+        if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+          hsize_t chunk[4] = {1, 1, 1, 1}, nchunks = 0;
+          H5Pget_chunk(dcpl, 4, chunk);
+          const hsize_t ext[4] = {hsize_t(frames), hsize_t(cam.height), hsize_t(cam.width), 3};
+          hsize_t want = 1;
+          for (int k = 0; k < 4; ++k) want *= (ext[k] + chunk[k] - 1) / std::max<hsize_t>(1, chunk[k]);
+          Handle fspace(H5Dget_space(d));
+          if (frames > 0 && H5Dget_num_chunks(d, fspace, &nchunks) >= 0 && nchunks < want)
+            missing = std::to_string(nchunks) + " chunks stored where " +
+                      std::to_string(frames) + " frames need " + std::to_string(want) +
+                      ": frames without data";
+        } else if (H5Dget_storage_size(d) < hsize_t(frames) * bytes) {
+          missing = std::to_string(H5Dget_storage_size(d)) + " bytes stored where " +
+                    std::to_string(frames) + " frames need " +
+                    std::to_string(hsize_t(frames) * bytes) + ": frames without data";
+        }
+      }
+      if (!missing.empty()) {
+        ck.Add(object, missing);
+        done += frames;
+        continue;
       }
       for (int64_t i = 0; i < frames; ++i) {
         hsize_t offset[4] = {hsize_t(i), 0, 0, 0};

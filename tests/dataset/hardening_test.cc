@@ -384,5 +384,27 @@ TEST_F(Hardening, MissingQposIsAProblemOfFramesQpos) {
   EXPECT_EQ(p.rfind("/frames/qpos: no such dataset", 0), 0u) << p;
 }
 
+// ---- 12. a billion declared frames, none stored, is told from the chunk count ----
+
+TEST_F(Hardening, BillionDeclaredUnstoredFramesAreOneProblemNotABillionLookups) {
+  const hsize_t n = 1000000000;
+  Declare("/frames/images/cam0", {n, 6, 5, 3}, {1, 6, 5, 3}, H5T_STD_U8LE, true);
+  Edit([&](hid_t f) {
+    hdf5::DeleteIfExists(f, "/episodes/length");
+    hdf5::DeleteIfExists(f, "/episodes/start");
+    hdf5::WriteInt64s(f, "/episodes/length", {int64_t(n)});
+    hdf5::WriteInt64s(f, "/episodes/start", {0});
+    hdf5::DeleteIfExists(f, "/episodes/source");
+    hdf5::WriteStrings(f, "/episodes/source", {"x"});
+    hdf5::DeleteIfExists(f, "/episodes/success");
+    hdf5::WriteInt8s(f, "/episodes/success", {-1});
+  });
+  std::string p = Problems(path_);
+  EXPECT_NE(p.find("/frames/images/cam0: 0 chunks stored where 1000000000 frames need "
+                   "1000000000: frames without data"),
+            std::string::npos)
+      << p;
+}
+
 }  // namespace
 }  // namespace d3p::dataset
