@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
-# messages, rosbag2 .db3 images; and the pickle reader of RLBench demos.
+# messages, rosbag2 .db3 images; the pickle reader of RLBench demos; d3p's PNG decoder.
 #
 # Two ways in:
 #  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
@@ -31,17 +31,18 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   find_package(SQLite3 REQUIRED)
   find_package(yaml-cpp REQUIRED)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  find_package(PNG REQUIRED)
   get_filename_component(D3P_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
   set(D3P_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
   # The parsers only: containers, codecs, message decoders, raw-image checks.
   set(P ${D3P_ROOT}/ingest)
   add_library(d3p_fuzz_parsers STATIC ${P}/codec.cc ${P}/recording.cc ${P}/mcap.cc
-              ${P}/rosbag2.cc ${P}/rosbag1.cc ${P}/messages.cc ${P}/image.cc
+              ${P}/rosbag2.cc ${P}/rosbag1.cc ${P}/messages.cc ${P}/image.cc ${P}/png.cc
               ${P}/sim/pickle.cc ${D3P_ROOT}/base/files.cc)
   target_compile_options(d3p_fuzz_parsers PRIVATE ${D3P_FUZZ_FLAGS})
   target_include_directories(d3p_fuzz_parsers PUBLIC ${D3P_ROOT} PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_link_libraries(d3p_fuzz_parsers PRIVATE Threads::Threads PkgConfig::ZSTD PkgConfig::LZ4
-                        BZip2::BZip2 SQLite::SQLite3 yaml-cpp ${OpenCV_LIBS})
+                        BZip2::BZip2 SQLite::SQLite3 yaml-cpp PNG::PNG ${OpenCV_LIBS})
   set(D3P_FUZZ_PARSERS d3p_fuzz_parsers)
 else()
   set(D3P_FUZZ_FLAGS)
@@ -50,11 +51,11 @@ else()
 endif()
 
 set(FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs under ctest")
-foreach(t mcap ros1 cdr db3 pickle)
+foreach(t mcap ros1 cdr db3 pickle png)
   add_executable(fuzz_${t} fuzz_${t}.cc)
   target_compile_options(fuzz_${t} PRIVATE ${D3P_FUZZ_FLAGS})
   target_link_libraries(fuzz_${t} PRIVATE ${D3P_FUZZ_PARSERS} -fsanitize=fuzzer,address)
-  target_include_directories(fuzz_${t} PRIVATE ${D3P_ROOT})
+  target_include_directories(fuzz_${t} PRIVATE ${D3P_ROOT} ${OpenCV_INCLUDE_DIRS})
   # New inputs go to a fresh scratch folder (the first one), never into the committed corpus.
   add_test(NAME fuzz_${t}
            COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec $<TARGET_FILE:fuzz_${t}> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_${t}- scratch_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}"
