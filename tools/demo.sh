@@ -37,6 +37,8 @@ step "d3p sim eval: 6 unseen scenes, closed loop, against the do-nothing baselin
 echo
 echo "demo: read success next to the closest approach: a flailing, untrained policy also knocks the"
 echo "      drawer open, but stays ~12 cm from the handle; a trained one comes within ~2-3 cm."
+echo "      Success grows with training steps: 2000 steps (this demo) opened 1/6 of these scenes,"
+echo "      DEMO_STEPS=4000 make demo (~9 min) 3/6, 8000 steps 8/10 (docs/closed_loop.md)."
 echo "      A longer run: 100 demos and the preset's 12000 steps (~20 min on 2 cores) opened the"
 echo "      drawer in 40/40 unseen scenes like the expert, Fixed and Random (docs/closed_loop.md):"
 echo "      $d3p sim demos --task open_drawer -n 100 --image-size 64 -o d.h5 && $d3p split d.h5 --val 0.1"
