@@ -1,5 +1,6 @@
 # libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
-# messages, rosbag2 .db3 images; the pickle reader of RLBench demos; d3p's PNG decoder.
+# messages, rosbag2 .db3 images; the pickle reader of RLBench demos; d3p's PNG decoder; the zarr
+# replay-buffer parsers (.zarray, chunk codecs, zip central directory).
 #
 # Two ways in:
 #  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
@@ -32,17 +33,22 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   find_package(yaml-cpp REQUIRED)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
   find_package(PNG REQUIRED)
+  find_package(ZLIB REQUIRED)
+  find_package(nlohmann_json REQUIRED)
+  pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
   get_filename_component(D3P_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
   set(D3P_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
   # The parsers only: containers, codecs, message decoders, raw-image checks.
   set(P ${D3P_ROOT}/ingest)
   add_library(d3p_fuzz_parsers STATIC ${P}/codec.cc ${P}/recording.cc ${P}/mcap.cc
               ${P}/rosbag2.cc ${P}/rosbag1.cc ${P}/messages.cc ${P}/image.cc ${P}/png.cc
-              ${P}/sim/pickle.cc ${D3P_ROOT}/base/files.cc)
+              ${P}/sim/pickle.cc ${P}/sim/zarr_array.cc ${P}/sim/zarr_store.cc
+              ${D3P_ROOT}/base/files.cc)
   target_compile_options(d3p_fuzz_parsers PRIVATE ${D3P_FUZZ_FLAGS})
   target_include_directories(d3p_fuzz_parsers PUBLIC ${D3P_ROOT} PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_link_libraries(d3p_fuzz_parsers PRIVATE Threads::Threads PkgConfig::ZSTD PkgConfig::LZ4
-                        BZip2::BZip2 SQLite::SQLite3 yaml-cpp PNG::PNG ${OpenCV_LIBS})
+                        BZip2::BZip2 SQLite::SQLite3 yaml-cpp PNG::PNG ${OpenCV_LIBS}
+                        PkgConfig::BLOSC ZLIB::ZLIB nlohmann_json::nlohmann_json)
   set(D3P_FUZZ_PARSERS d3p_fuzz_parsers)
 else()
   set(D3P_FUZZ_FLAGS)
@@ -51,7 +57,7 @@ else()
 endif()
 
 set(FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs under ctest")
-foreach(t mcap ros1 cdr db3 pickle png)
+foreach(t mcap ros1 cdr db3 pickle png zarr)
   add_executable(fuzz_${t} fuzz_${t}.cc)
   target_compile_options(fuzz_${t} PRIVATE ${D3P_FUZZ_FLAGS})
   target_link_libraries(fuzz_${t} PRIVATE ${D3P_FUZZ_PARSERS} -fsanitize=fuzzer,address)

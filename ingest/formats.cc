@@ -10,6 +10,7 @@ Format Rosbag1Format();  // recording_source.cc
 Format D3pHdf5Format();   // sim/d3p_hdf5.cc
 Format AlohaFormat();     // sim/aloha.cc
 Format RobomimicFormat(); // sim/robomimic.cc
+Format ZarrFormat();      // sim/zarr.cc
 Format RlbenchFormat();   // sim/rlbench.cc
 
 const std::vector<Format>& Formats() {
@@ -18,6 +19,7 @@ const std::vector<Format>& Formats() {
       D3pHdf5Format(),
       AlohaFormat(),
       RobomimicFormat(),
+      ZarrFormat(),
       RlbenchFormat(),
   };
   return formats;

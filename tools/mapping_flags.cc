@@ -122,7 +122,8 @@ void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f,
                               : "observed (a_t = q_t, the D3P authors' convention), next "
                                 "(a_t = q_t+1), or command (--action-topic)")
       ->default_val("observed")->check(CLI::IsMember({"observed", "next", "command"}));
-  cmd->add_option("--action-topic", in->mapping.action_topic, "command topic for --action command");
+  cmd->add_option("--action-topic", in->mapping.action_topic,
+                  "command topic for --action command (zarr: the action array, default action)");
   cmd->add_option("--rate", in->rate_hz, "control clock of the dataset, Hz")->default_val(10.0);
   cmd->add_option("--tolerance", in->tolerance_s,
                   "max age of a camera frame at a tick, seconds")->default_val(0.1);
