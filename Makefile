@@ -4,6 +4,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
+UPLOT_VERSION := 1.6.32
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 # Every Debian package d3p builds, tests or runs with (bookworm).
@@ -16,8 +17,10 @@ DEBIAN_PACKAGES := \
   cyclonedds-dev cyclonedds-tools libmujoco-dev libosmesa6-dev \
   python3 python3-numpy python3-h5py python3-yaml python3-scipy python3-opencv \
   python3-rosbag python3-torch python3-torchvision python3-onnx \
+  libblosc-dev python3-zarr python3-numcodecs \
   clang libfuzzer-14-dev libclang-rt-14-dev time \
-  slurm-wlm munge
+  slurm-wlm munge \
+  libcpp-httplib-dev chromium chromium-driver python3-selenium
 
 .PHONY: deps build test demo clean
 
@@ -34,6 +37,10 @@ deps:
 	@# (a machine with NodeSource's nodejs already has its npm).
 	@command -v npm >/dev/null 2>&1 || { $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends nodejs npm; }
+	@# d3p view embeds uPlot (MIT licence) at build time: installed once into build-deps/view
+	@# (ignored by git, kept by `make clean`); without it the page draws its own plots.
+	@[ -f build-deps/view/node_modules/uplot/dist/uPlot.iife.min.js ] || { mkdir -p build-deps/view && \
+	  npm install --ignore-scripts --no-audit --no-fund --silent --prefix build-deps/view uplot@$(UPLOT_VERSION); }
 
 build:
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)

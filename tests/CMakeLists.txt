@@ -3,6 +3,7 @@ add_subdirectory(base)
 add_subdirectory(dataset)
 add_subdirectory(quality)  # d3p lint, d3p filter
 add_subdirectory(ingest/sim)
+add_subdirectory(ingest/zarr)
 add_subdirectory(ingest)
 add_subdirectory(record)
 add_subdirectory(augment)
@@ -15,6 +16,7 @@ add_subdirectory(sim)
 add_subdirectory(tools)
 add_subdirectory(cluster)
 add_subdirectory(study)
+add_subdirectory(view)  # d3p view
 add_test(NAME include_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/include_rules.sh
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(include_rules PROPERTIES LABELS lint)

@@ -12,6 +12,8 @@ target_link_libraries(d3p PRIVATE d3p::dataset d3p::ingest CLI11::CLI11 nlohmann
 target_link_libraries(d3p PRIVATE yaml-cpp d3p::base)  # ingest --map; SameFile
 target_sources(d3p PRIVATE sim_cmd.cc bench_sim.cc)
 target_link_libraries(d3p PRIVATE d3p::sim)
+target_sources(d3p PRIVATE view.cc)  # d3p view
+target_link_libraries(d3p PRIVATE d3p::view)
 if(D3P_WITH_TORCH)
   target_sources(d3p PRIVATE train.cc bench_train.cc sim_eval.cc)
   target_link_libraries(d3p PRIVATE d3p::train)

@@ -5,6 +5,7 @@
 
 #include "tools/cli.h"
 #include "tools/lint_commands.h"  // d3p lint, filter, bench lint
+#include "tools/view_command.h"   // d3p view
 #ifdef D3P_WITH_TORCH
 #include "tools/study.h"
 #endif
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   d3p::tools::AddLintCommand(app);
   d3p::tools::AddFilterCommand(app);
   d3p::tools::AddBenchLintCommand(*app.get_subcommand("bench"));
+  d3p::tools::AddViewCommand(app);
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
   d3p::tools::AddExportCommand(app);
