@@ -1,5 +1,5 @@
 # Table I at the size a 2-core CPU finishes: the tiny widths with the closed-loop recipe of
-# docs/closed_loop.md (lr 1e-3, 12000 steps, 100 demos at 64 px), one training seed.
+# docs/closed_loop.md (lr 1e-3, 12000 steps, 32 keypoints, 100 demos at 64 px), one training seed.
 # 6 trainings of ~20 min each plus 12 x 40 evaluation episodes: about 2.5 hours on 2 cores.
 #   d3p study run studies/table1_cpu.yaml -o studies-out/table1_cpu --jobs 1
 #   d3p study report studies-out/table1_cpu --md
@@ -21,7 +21,8 @@ train_seeds: [0]
 demos: [100]
 demo_seed: 0
 image_size: 64
-train: {lr: 1.0e-3, steps: 12000}
+# The same training recipe for every system: tiny_sim's lr, steps and keypoints.
+train: {lr: 1.0e-3, steps: 12000, keypoints: 32, feature_dim: 32}
 eval:
   episodes: 40
   seed: 1000
