@@ -2,10 +2,10 @@
 # The main job on built-in sample data, end to end:
 #   MuJoCo scripted demos -> dataset -> split/info/validate -> train (tiny preset, CPU) ->
 #   export -> open-loop replay with a plot -> closed-loop evaluation in the simulator.
-# Usage: tools/demo.sh BUILD_DIR [STEPS]   (run by `make demo`; STEPS defaults to 2000)
+# Usage: tools/demo.sh BUILD_DIR [STEPS]   (run by `make demo`; STEPS defaults to 4000)
 set -euo pipefail
 build=${1:-build}
-steps=${2:-${DEMO_STEPS:-2000}}
+steps=${2:-${DEMO_STEPS:-4000}}
 d3p="$build/bin/d3p"
 out="$build/demo"
 rm -rf "$out" && mkdir -p "$out"
@@ -37,8 +37,8 @@ step "d3p sim eval: 6 unseen scenes, closed loop, against the do-nothing baselin
 echo
 echo "demo: read success next to the closest approach: a flailing, untrained policy also knocks the"
 echo "      drawer open, but stays ~12 cm from the handle; a trained one comes within ~2-3 cm."
-echo "      Success grows with training steps: 2000 steps (this demo) opened 1/6 of these scenes,"
-echo "      DEMO_STEPS=4000 make demo (~9 min) 3/6, 8000 steps 8/10 (docs/closed_loop.md)."
+echo "      Success grows with training steps: 4000 steps (this demo, 5.5 min of training on 2"
+echo "      cores) opened 4/6 of these scenes, DEMO_STEPS=2000 0/6 (docs/closed_loop.md)."
 echo "      A longer run: 100 demos and the preset's 12000 steps (~20 min on 2 cores) opened the"
 echo "      drawer in 40/40 unseen scenes like the expert, Fixed and Random (docs/closed_loop.md):"
 echo "      $d3p sim demos --task open_drawer -n 100 --image-size 64 -o d.h5 && $d3p split d.h5 --val 0.1"
