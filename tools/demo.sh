@@ -40,7 +40,7 @@ echo "      drawer open, but stays ~12 cm from the handle; a trained one comes w
 echo "      Success grows with training steps: 4000 steps (this demo, 5.5 min of training on 2"
 echo "      cores) opened 4/6 of these scenes, DEMO_STEPS=2000 0/6 (docs/closed_loop.md)."
 echo "      A longer run: 100 demos and the preset's 12000 steps (~20 min on 2 cores) opened the"
-echo "      drawer in 40/40 unseen scenes like the expert, Fixed and Random (docs/closed_loop.md):"
+echo "      drawer in 40/40 unseen scenes like the expert, Fixed init (docs/closed_loop.md):"
 echo "      $d3p sim demos --task open_drawer -n 100 --image-size 64 -o d.h5 && $d3p split d.h5 --val 0.1"
 echo "      $d3p train --data d.h5 --preset tiny_sim --out run && $d3p export run -o b && $d3p sim eval b -n 40"
 echo "demo: done. Dataset $out/demos.h5, run $out/run (curves.png), bundle $out/bundle,"
