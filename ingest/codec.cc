@@ -3,10 +3,12 @@
 
 #include <bzlib.h>
 #include <lz4frame.h>
+#include <zlib.h>
 #include <zstd.h>
 
 #include <algorithm>
 #include <array>
+#include <string>
 #include <stdexcept>
 
 namespace d3p::ingest::internal {
@@ -108,6 +110,40 @@ void Bz2(const uint8_t* data, size_t size, uint64_t expected, std::vector<uint8_
   out->resize(done);
 }
 
+// zlib's inflate: "zlib" (RFC 1950), "gzip" (RFC 1952) or "deflate" (raw RFC 1951, zip entries).
+void Inflate(const std::string& name, const uint8_t* data, size_t size, uint64_t expected,
+             std::vector<uint8_t>* out) {
+  const int window_bits = name == "gzip" ? 16 + 15 : name == "zlib" ? 15 : -15;
+  if (size > 0xffffffffu) throw std::runtime_error(name + ": chunk larger than 4 GiB");
+  if (expected > static_cast<uint64_t>(size) * 1032 + 1024)
+    throw std::runtime_error(name + ": " + std::to_string(size) +
+                             " compressed bytes cannot hold the chunk's " +
+                             std::to_string(expected) + " bytes (truncated)");
+  out->resize(expected);
+  z_stream z{};
+  if (inflateInit2(&z, window_bits) != Z_OK)
+    throw std::runtime_error(name + ": cannot start inflate");
+  struct End {
+    z_stream* z;
+    ~End() { inflateEnd(z); }
+  } guard{&z};
+  z.next_in = const_cast<Bytef*>(data);
+  z.avail_in = static_cast<uInt>(size);
+  z.next_out = out->data();
+  z.avail_out = static_cast<uInt>(expected);
+  int r = inflate(&z, Z_FINISH);
+  if (r == Z_STREAM_END && z.total_out == expected) return;
+  if (r == Z_STREAM_END)
+    throw std::runtime_error(name + ": decompresses to " + std::to_string(z.total_out) +
+                             " bytes, expected " + std::to_string(expected));
+  if (z.avail_out == 0 && r != Z_DATA_ERROR)
+    throw std::runtime_error(name + ": decompresses to more than the expected " +
+                             std::to_string(expected) + " bytes");
+  if (z.avail_in == 0 && r != Z_DATA_ERROR) throw std::runtime_error(name + ": stream is truncated");
+  throw std::runtime_error(name + ": corrupt data" +
+                           (z.msg ? std::string(" (") + z.msg + ")" : ""));
+}
+
 std::array<std::array<uint32_t, 256>, 8> MakeCrcTables() {
   std::array<std::array<uint32_t, 256>, 8> t{};
   for (uint32_t i = 0; i < 256; ++i) {
@@ -128,7 +164,10 @@ void Decompress(const std::string& codec, const uint8_t* data, size_t size, uint
   if (codec == "zstd") return Zstd(data, size, expected, out);
   if (codec == "lz4") return Lz4Frame(data, size, expected, out);
   if (codec == "bz2") return Bz2(data, size, expected, out);
-  throw std::runtime_error("unsupported compression '" + codec + "' (supported: zstd, lz4, bz2)");
+  if (codec == "zlib" || codec == "gzip" || codec == "deflate")
+    return Inflate(codec, data, size, expected, out);
+  throw std::runtime_error("unsupported compression '" + codec +
+                           "' (supported: zstd, lz4, bz2, zlib, gzip, deflate)");
 }
 
 std::vector<uint8_t> ZstdDecompressFrame(const uint8_t* data, size_t size) {

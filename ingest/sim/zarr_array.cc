@@ -2,7 +2,6 @@
 
 #include <blosc.h>
 #include <lz4.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -123,37 +122,6 @@ std::vector<uint8_t> FillBytes(const json& fv, const ArrayMeta& m, const std::st
     case 4: return Element(static_cast<uint32_t>(v), be);
     default: return Element(static_cast<uint64_t>(v), be);
   }
-}
-
-void Inflate(const uint8_t* data, size_t size, int window_bits, uint8_t* dst, size_t n) {
-  const char* name = window_bits > 15 ? "gzip" : "zlib";
-  if (size > 0xffffffffu) throw std::runtime_error(std::string(name) + ": chunk larger than 4 GiB");
-  if (n > static_cast<uint64_t>(size) * 1032 + 1024)
-    throw std::runtime_error(std::string(name) + ": " + std::to_string(size) +
-                             " compressed bytes cannot hold the chunk's " +
-                             std::to_string(n) + " bytes (truncated)");
-  z_stream z{};
-  if (inflateInit2(&z, window_bits) != Z_OK)
-    throw std::runtime_error(std::string(name) + ": cannot start inflate");
-  struct End {
-    z_stream* z;
-    ~End() { inflateEnd(z); }
-  } guard{&z};
-  z.next_in = const_cast<Bytef*>(data);
-  z.avail_in = static_cast<uInt>(size);
-  z.next_out = dst;
-  z.avail_out = static_cast<uInt>(n);
-  int r = inflate(&z, Z_FINISH);
-  if (r == Z_STREAM_END && z.total_out == n) return;
-  if (r == Z_STREAM_END)
-    throw std::runtime_error(std::string(name) + ": decompresses to " + std::to_string(z.total_out) +
-                             " bytes, expected " + std::to_string(n));
-  if (z.avail_out == 0 && r != Z_DATA_ERROR)
-    throw std::runtime_error(std::string(name) + ": decompresses to more than the chunk's " +
-                             std::to_string(n) + " bytes");
-  if (z.avail_in == 0 && r != Z_DATA_ERROR)
-    throw std::runtime_error(std::string(name) + ": stream is truncated");
-  throw std::runtime_error(std::string(name) + ": corrupt data" + (z.msg ? std::string(" (") + z.msg + ")" : ""));
 }
 
 void Blosc(const uint8_t* data, size_t size, uint8_t* dst, size_t n) {
@@ -340,7 +308,8 @@ void DecodeChunkInto(const ArrayMeta& m, const uint8_t* data, size_t size, uint8
                                  " bytes, expected " + std::to_string(m.chunk_bytes) +
                                  (size < m.chunk_bytes ? " (truncated)" : ""));
       std::memcpy(dst, data, size);
-    } else if (m.compressor == "zstd" || m.compressor == "bz2") {
+    } else if (m.compressor == "zstd" || m.compressor == "bz2" || m.compressor == "zlib" ||
+               m.compressor == "gzip") {
       std::vector<uint8_t> out;
       Decompress(m.compressor, data, size, m.chunk_bytes, &out);
       std::memcpy(dst, out.data(), out.size());
@@ -348,8 +317,6 @@ void DecodeChunkInto(const ArrayMeta& m, const uint8_t* data, size_t size, uint8
       Blosc(data, size, dst, m.chunk_bytes);
     } else if (m.compressor == "lz4") {
       Lz4(data, size, dst, m.chunk_bytes);
-    } else if (m.compressor == "zlib" || m.compressor == "gzip") {
-      Inflate(data, size, m.compressor == "zlib" ? 15 : 16 + 15, dst, m.chunk_bytes);
     } else {
       throw std::runtime_error("compressor '" + m.compressor + "' is not supported");
     }

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -176,26 +175,6 @@ std::vector<uint8_t> ReadRange(const ReadAt& read_at, uint64_t file_size, uint64
   return buf;
 }
 
-void Inflate(const uint8_t* data, size_t size, std::vector<uint8_t>* out, const std::string& where) {
-  z_stream z{};
-  if (inflateInit2(&z, -15) != Z_OK) throw std::runtime_error(where + ": cannot start inflate");
-  struct End {
-    z_stream* z;
-    ~End() { inflateEnd(z); }
-  } guard{&z};
-  z.next_in = const_cast<Bytef*>(data);
-  z.avail_in = static_cast<uInt>(size);
-  z.next_out = out->data();
-  z.avail_out = static_cast<uInt>(out->size());
-  int r = inflate(&z, Z_FINISH);
-  if (r != Z_STREAM_END)
-    throw std::runtime_error(where + ": deflated data is corrupt or larger than the recorded " +
-                             std::to_string(out->size()) + " bytes (zlib " + std::to_string(r) + ")");
-  if (z.total_out != out->size())
-    throw std::runtime_error(where + ": deflated data holds " + std::to_string(z.total_out) +
-                             " bytes, the directory records " + std::to_string(out->size()));
-}
-
 }  // namespace
 
 std::map<std::string, ZipEntry> ReadZipDirectory(uint64_t file_size, const ReadAt& read_at,
@@ -313,8 +292,11 @@ std::vector<uint8_t> ReadZipEntry(const ZipEntry& e, uint64_t file_size, const R
   if (e.method == 0) {
     out = std::move(data);
   } else {
-    out.resize(static_cast<size_t>(e.size));
-    Inflate(data.data(), data.size(), &out, w);
+    try {
+      Decompress("deflate", data.data(), data.size(), e.size, &out);
+    } catch (const std::runtime_error& err) {
+      throw std::runtime_error(w + ": " + err.what());
+    }
   }
   uint32_t crc = Crc32(out.data(), out.size());
   if (crc != e.crc32)
