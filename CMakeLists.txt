@@ -64,6 +64,10 @@ find_package(OpenGL REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)  # ingest/png.cc: PNG decoding with d3p's own warning handler
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # view/: d3p view (libcpp-httplib-dev)
+# interop/: video through FFmpeg 5.1's libraries (SVT-AV1, dav1d, x264); parquet's snappy codec.
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+find_library(SNAPPY_LIBRARY snappy REQUIRED)
+find_path(SNAPPY_INCLUDE_DIR snappy.h REQUIRED)
 if(D3P_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
@@ -74,6 +78,7 @@ include(cmake/d3p_module.cmake)
 # ---- modules, in dependency order ----
 add_subdirectory(base)
 add_subdirectory(dataset)
+add_subdirectory(interop)  # parquet, video, LeRobot (both ways)
 add_subdirectory(ingest)
 add_subdirectory(record)
 add_subdirectory(augment)

@@ -1,6 +1,7 @@
 # libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
 # messages, rosbag2 .db3 images; the pickle reader of RLBench demos; d3p's PNG decoder; the zarr
-# replay-buffer parsers (.zarray, chunk codecs, zip central directory).
+# replay-buffer parsers (.zarray, chunk codecs, zip central directory); the parquet reader
+# (interop/: thrift footer, pages, levels, codecs).
 #
 # Two ways in:
 #  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
@@ -50,9 +51,19 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
                         BZip2::BZip2 SQLite::SQLite3 yaml-cpp PNG::PNG ${OpenCV_LIBS}
                         PkgConfig::BLOSC ZLIB::ZLIB nlohmann_json::nlohmann_json)
   set(D3P_FUZZ_PARSERS d3p_fuzz_parsers)
+  # The parquet reader (interop/parquet*.cc, thrift*.cc) and the codecs it links.
+  find_library(SNAPPY_LIBRARY snappy REQUIRED)
+  find_path(SNAPPY_INCLUDE_DIR snappy.h REQUIRED)
+  file(GLOB _parquet ${D3P_ROOT}/interop/parquet*.cc ${D3P_ROOT}/interop/thrift*.cc)
+  add_library(d3p_fuzz_parquet STATIC ${_parquet} ${D3P_ROOT}/base/files.cc ${D3P_ROOT}/base/atomic.cc)
+  target_compile_options(d3p_fuzz_parquet PRIVATE ${D3P_FUZZ_FLAGS})
+  target_include_directories(d3p_fuzz_parquet PUBLIC ${D3P_ROOT} PRIVATE ${SNAPPY_INCLUDE_DIR})
+  target_link_libraries(d3p_fuzz_parquet PRIVATE ${SNAPPY_LIBRARY} PkgConfig::ZSTD ZLIB::ZLIB)
+  set(D3P_FUZZ_PARQUET d3p_fuzz_parquet)
 else()
   set(D3P_FUZZ_FLAGS)
   set(D3P_FUZZ_PARSERS d3p::ingest)
+  set(D3P_FUZZ_PARQUET d3p::interop)
   set(D3P_ROOT ${PROJECT_SOURCE_DIR})
 endif()
 
@@ -68,3 +79,13 @@ foreach(t mcap ros1 cdr db3 pickle png zarr)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz)
 endforeach()
+
+# The parquet reader: its own library (interop/ is not among the ingest parsers).
+add_executable(fuzz_parquet fuzz_parquet.cc)
+target_compile_options(fuzz_parquet PRIVATE ${D3P_FUZZ_FLAGS})
+target_link_libraries(fuzz_parquet PRIVATE ${D3P_FUZZ_PARQUET} -fsanitize=fuzzer,address)
+target_include_directories(fuzz_parquet PRIVATE ${D3P_ROOT})
+add_test(NAME fuzz_parquet
+         COMMAND bash -c "rm -rf scratch_parquet && mkdir -p scratch_parquet && exec $<TARGET_FILE:fuzz_parquet> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_parquet- scratch_parquet ${CMAKE_CURRENT_SOURCE_DIR}/corpus/parquet"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(fuzz_parquet PROPERTIES LABELS fuzz)

@@ -1,4 +1,4 @@
-# Included by the root CMakeLists of a normal (g++) build: builds the seven libFuzzer targets
+# Included by the root CMakeLists of a normal (g++) build: builds the libFuzzer targets
 # with clang as their own small project in <build>/fuzz (parsers only, ASan + libFuzzer) and
 # registers one ctest per target (label fuzz) that fuzzes for D3P_FUZZ_SECONDS on a scratch copy
 # of the committed corpus and fails on a crash, a leak, an input running 30 s or an
@@ -41,7 +41,7 @@ if(D3P_FUZZ_OK)
     BUILD_ALWAYS ON  # the sources live in ingest/: let the inner build decide what is stale
     USES_TERMINAL_BUILD OFF)
   if(D3P_BUILD_TESTS)
-    foreach(t mcap ros1 cdr db3 pickle png zarr)
+    foreach(t mcap ros1 cdr db3 pickle png zarr parquet)
       add_test(NAME fuzz_${t}
                COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec ${_fuzz_bin}/bin/fuzz_${t} -max_total_time=${D3P_FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_${t}- scratch_${t} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${t}"
                WORKING_DIRECTORY ${_fuzz_bin})

@@ -4,6 +4,7 @@ add_subdirectory(dataset)
 add_subdirectory(quality)  # d3p lint, d3p filter
 add_subdirectory(ingest/sim)
 add_subdirectory(ingest/zarr)
+add_subdirectory(interop)  # parquet, video, LeRobot
 add_subdirectory(ingest)
 add_subdirectory(record)
 add_subdirectory(augment)

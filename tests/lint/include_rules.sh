@@ -6,9 +6,9 @@
 set -uo pipefail
 cd "$1" || exit 1
 fail=0
-modules="base dataset ingest record augment model train export sim view"
+modules="base dataset interop ingest record augment model train export sim view"
 # The declared public headers, module by module (docs/architecture.md).
-public="base/base.h dataset/dataset.h dataset/hdf5.h ingest/ingest.h ingest/recording.h \
+public="base/base.h dataset/dataset.h dataset/hdf5.h interop/interop.h ingest/ingest.h ingest/recording.h \
 record/record.h augment/augment.h model/config.h model/model.h train/train.h export/export.h \
 sim/sim.h view/view.h"
 is_public() { for p in $public; do [ "$p" = "$1" ] && return 0; done; return 1; }
@@ -26,6 +26,8 @@ rule "OpenCV" 'opencv2/' 'ingest|augment|export|view'
 rule "Cyclone DDS" 'dds/' 'record'
 rule "MuJoCo/OSMesa" 'mujoco/|GL/osmesa' 'sim'
 rule "cpp-httplib" 'httplib\.h' 'view'
+rule "FFmpeg" 'libav[a-z]*/|libswscale/' 'interop'
+rule "snappy" 'snappy' 'interop'
 
 # Public headers: only <std> and other public d3p headers; a third-party header only where the
 # header is that library's edge (model/model.h: torch; dataset/hdf5.h: HDF5).
