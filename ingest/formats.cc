@@ -12,6 +12,7 @@ Format AlohaFormat();     // sim/aloha.cc
 Format RobomimicFormat(); // sim/robomimic.cc
 Format ZarrFormat();      // sim/zarr.cc
 Format RlbenchFormat();   // sim/rlbench.cc
+Format LeRobotFormat();   // sim/lerobot.cc (through d3p::interop)
 
 const std::vector<Format>& Formats() {
   static const std::vector<Format> formats = {
@@ -20,6 +21,7 @@ const std::vector<Format>& Formats() {
       AlohaFormat(),
       RobomimicFormat(),
       ZarrFormat(),
+      LeRobotFormat(),
       RlbenchFormat(),
   };
   return formats;

@@ -14,6 +14,8 @@ target_sources(d3p PRIVATE sim_cmd.cc bench_sim.cc)
 target_link_libraries(d3p PRIVATE d3p::sim)
 target_sources(d3p PRIVATE view.cc)  # d3p view
 target_link_libraries(d3p PRIVATE d3p::view)
+target_sources(d3p PRIVATE convert.cc bench_convert.cc)  # d3p convert, bench convert
+target_link_libraries(d3p PRIVATE d3p::interop)
 if(D3P_WITH_TORCH)
   target_sources(d3p PRIVATE train.cc bench_train.cc sim_eval.cc)
   target_link_libraries(d3p PRIVATE d3p::train)

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "tools/cli.h"
+#include "tools/convert_command.h"  // d3p convert, bench convert
 #include "tools/lint_commands.h"  // d3p lint, filter, bench lint
 #include "tools/view_command.h"   // d3p view
 #ifdef D3P_WITH_TORCH
@@ -34,6 +35,8 @@ int main(int argc, char** argv) {
   d3p::tools::AddFilterCommand(app);
   d3p::tools::AddBenchLintCommand(*app.get_subcommand("bench"));
   d3p::tools::AddViewCommand(app);
+  d3p::tools::AddConvertCommand(app);
+  d3p::tools::AddBenchConvertCommand(*app.get_subcommand("bench"));
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
   d3p::tools::AddExportCommand(app);

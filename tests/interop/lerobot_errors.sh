@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Damaged LeRobot inputs and refused conversions: exactly one `error:` line on stderr, exit 1,
+# and no output file (nor a .partial); --overwrite; SIGINT during a conversion (exit 130, the
+# old folder kept, no partial).
+# Usage: lerobot_errors.sh D3P BUILD_DIR TEST_SOURCE_DIR NPM_DIR
+set -uo pipefail
+d3p=$1 build=$2 src=$3 npm=$4
+export NODE_PATH=$npm/node_modules
+py=/usr/bin/python3
+work=$build/interop-lerobot-errors
+rm -rf "$work"
+mkdir -p "$work"
+cd "$work"
+fail=0
+# expect_error NAME OUTPUT PATTERN CMD...: exit 1, one stderr line "error: ...PATTERN...", no OUTPUT
+expect_error() {
+  local name=$1 out=$2 pattern=$3
+  shift 3
+  "$@" >/dev/null 2>err.txt
+  local rc=$?
+  local lines
+  lines=$(wc -l < err.txt)
+  if [ $rc -ne 1 ] || [ "$lines" -ne 1 ] || ! grep -q "^error: .*$pattern" err.txt || \
+     [ -e "$out" ] || [ -e "$out.partial" ]; then
+    echo "FAIL $name: rc=$rc, $lines stderr lines, output $( [ -e "$out" ] && echo exists || echo absent):"
+    cat err.txt
+    fail=1
+  else
+    echo "ok   $name: $(cat err.txt)"
+  fi
+}
+"$d3p" synth -o a.h5 --episodes 2 --min-frames 8 --max-frames 10 --image-size 64 >/dev/null
+"$d3p" convert a.h5 --to lerobot -o good --codec h264 >/dev/null || exit 1
+fresh() { rm -rf "$1"; cp -r good "$1"; }
+
+fresh no_info; rm no_info/meta/info.json
+expect_error "missing meta/info.json" x1.h5 "no meta/info.json" "$d3p" ingest no_info -o x1.h5
+fresh no_state
+$py - no_state/meta/info.json <<'PY'
+import json, sys
+p = sys.argv[1]; j = json.load(open(p)); del j["features"]["observation.state"]; json.dump(j, open(p, "w"))
+PY
+expect_error "missing state feature" x2.h5 "observation.state" "$d3p" ingest no_state -o x2.h5
+expect_error "missing camera feature" x3.h5 "observation.images.side" \
+  "$d3p" ingest good -o x3.h5 --camera side=observation.images.side
+fresh bad_version
+sed -i 's/"v3.0"/"v1.6"/' bad_version/meta/info.json
+expect_error "unsupported version" x4.h5 "v1.6" "$d3p" ingest bad_version -o x4.h5
+fresh trunc_parquet
+f=trunc_parquet/data/chunk-000/file-000.parquet; head -c $(( $(stat -c %s $f) / 2 )) $f > t && mv t $f
+expect_error "truncated data parquet" x5.h5 "file-000.parquet" "$d3p" ingest trunc_parquet -o x5.h5 --strict
+fresh trunc_meta
+f=trunc_meta/meta/episodes/chunk-000/file-000.parquet; head -c 100 $f > t && mv t $f
+expect_error "truncated episode table" x6.h5 "meta/episodes/chunk-000/file-000.parquet" "$d3p" ingest trunc_meta -o x6.h5
+fresh trunc_mp4
+f=trunc_mp4/videos/observation.images.front/chunk-000/file-000.mp4; head -c $(( $(stat -c %s $f) / 2 )) $f > t && mv t $f
+expect_error "truncated mp4" x7.h5 "file-000.mp4" "$d3p" ingest trunc_mp4 -o x7.h5 --strict
+fresh no_mp4
+rm no_mp4/videos/observation.images.wrist/chunk-000/file-000.mp4
+expect_error "missing mp4" x8.h5 "no such video file" "$d3p" ingest no_mp4 -o x8.h5 --strict
+# refused conversions leave nothing behind
+mkdir -p busy && touch busy/keep
+expect_error "non-empty output" busy/none "not empty" "$d3p" convert a.h5 --to lerobot -o busy
+[ -f busy/keep ] || { echo "FAIL: busy/ was touched"; fail=1; }
+"$d3p" synth -o small.h5 --episodes 1 --min-frames 4 --max-frames 4 --image-size 32 >/dev/null
+expect_error "AV1 below 64 px" lr_small "64 px" "$d3p" convert small.h5 --to lerobot -o lr_small
+"$d3p" synth -o odd.h5 --episodes 1 --min-frames 4 --max-frames 4 --image-size 65 >/dev/null
+expect_error "odd image side" lr_odd "even" "$d3p" convert odd.h5 --to lerobot -o lr_odd --codec h264
+expect_error "missing input" lr_none "nope.h5" "$d3p" convert nope.h5 --to lerobot -o lr_none
+# --overwrite replaces a folder atomically
+"$d3p" convert a.h5 --to lerobot -o busy --overwrite --codec h264 >/dev/null || fail=1
+[ -f busy/meta/info.json ] && [ ! -e busy/keep ] || { echo "FAIL: --overwrite"; fail=1; }
+# SIGINT: exit 130, the old folder kept, no partial left
+"$d3p" synth -o big.h5 --episodes 4 --min-frames 60 --max-frames 60 --image-size 128 >/dev/null
+"$d3p" convert big.h5 --to lerobot -o busy --overwrite 2>/dev/null &
+pid=$!
+sleep 1
+kill -INT $pid
+wait $pid
+rc=$?
+if [ $rc -eq 130 ]; then
+  [ -f busy/meta/info.json ] && [ ! -e busy.partial ] || { echo "FAIL: SIGINT left a partial or lost busy/"; fail=1; }
+  echo "ok   SIGINT: exit 130, busy/ kept, no busy.partial"
+elif [ $rc -ne 0 ]; then
+  echo "FAIL: SIGINT: exit $rc"; fail=1
+else
+  echo "note: the conversion finished before SIGINT; not checked"
+fi
+[ $fail -eq 0 ] && echo "lerobot_errors: ok"
+exit $fail
