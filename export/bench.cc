@@ -14,9 +14,24 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
   const std::vector<std::string> known = train::PresetNames();
   std::vector<BenchInferRow> rows;
   for (const std::string& name : o.presets) {
-    if (std::find(known.begin(), known.end(), name) == known.end())
-      throw std::invalid_argument("bench infer: unknown preset '" + name + "'");
-    train::TrainConfig c = train::LoadPreset(name);
+    // "A+B": preset B applied onto A (paper+cm: the D3P-CM student of the paper-size teacher).
+    train::TrainConfig c;
+    size_t from = 0;
+    for (bool first = true; from <= name.size(); first = false) {
+      const size_t plus = std::min(name.find('+', from), name.size());
+      const std::string part = name.substr(from, plus - from);
+      if (std::find(known.begin(), known.end(), part) == known.end())
+        throw std::invalid_argument("bench infer: unknown preset '" + part + "'");
+      if (first) c = train::LoadPreset(part);
+      else train::ApplyYaml("preset: " + part, "bench infer", &c);
+      from = plus + 1;
+    }
+    const bool student = !c.student_down_dims.empty();
+    if (student) {  // as `d3p export` writes a distilled run: the student is the UNet
+      c.down_dims = c.student_down_dims;
+      c.student_down_dims.clear();
+      c.prediction = model::Prediction::kSample;
+    }
     const int dq = 8, da = 8, chunk = 16;
     internal::LoadedBundle lb;
     lb.config = c;
@@ -29,6 +44,8 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
     b.horizon = 4;
     b.chunk = chunk;
     b.diffusion_steps = c.diffusion_steps;
+    b.prediction = model::Name(c.prediction);
+    b.sampling_steps = student ? c.consistency_steps : 0;
     b.qpos_center.assign(dq, 0.f);
     b.qpos_range.assign(dq, 1.f);
     b.action_center.assign(da, 0.f);
@@ -41,7 +58,9 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
     po.device = o.device;
     po.threads = o.threads;
     po.sampling_steps = o.sampling_steps;
-    row.sampling_steps = o.sampling_steps > 0 ? o.sampling_steps : c.diffusion_steps;
+    row.sampling_steps = o.sampling_steps > 0 ? o.sampling_steps
+                         : student            ? c.consistency_steps
+                                              : c.diffusion_steps;
     Policy batched = internal::MakePolicy(lb, po);  // shares the module with `lb`
     po.batched = false;
     Policy sequential = internal::MakePolicy(lb, po);

@@ -130,6 +130,11 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   b.diffusion_steps = Field<int>(j, "diffusion_steps", where);
   b.fps = Field<double>(j, "fps", where);
   if (j.contains("data_image_size")) b.data_image_size = Field<int>(j, "data_image_size", where);
+  if (j.contains("prediction")) b.prediction = Field<std::string>(j, "prediction", where);
+  if (b.prediction != "epsilon" && b.prediction != "sample")
+    throw std::runtime_error(where + ": prediction '" + b.prediction +
+                             "' is not epsilon or sample");
+  if (j.contains("sampling_steps")) b.sampling_steps = Field<int>(j, "sampling_steps", where);
   const auto norm = Field<nlohmann::json>(j, "normalization", where);
   const auto q = Field<nlohmann::json>(norm, "qpos", where + " normalization");
   const auto a = Field<nlohmann::json>(norm, "action", where + " normalization");
@@ -168,6 +173,7 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   positive("horizon", b.horizon, kMaxBundleChunk);
   positive("chunk", b.chunk, kMaxBundleChunk);
   positive("diffusion_steps", b.diffusion_steps, kMaxBundleDiffusionSteps);
+  if (b.sampling_steps != 0) positive("sampling_steps", b.sampling_steps, b.diffusion_steps);
   if (b.parameters < 1)
     throw std::runtime_error(where + ": weights.values is " + std::to_string(b.parameters));
   if (b.horizon > b.chunk)
@@ -237,6 +243,9 @@ LoadedBundle LoadBundle(const std::string& bundle, torch::Device device) {
   if (lb.config.diffusion_steps != b.diffusion_steps)
     disagree("diffusion_steps", std::to_string(b.diffusion_steps),
              std::to_string(lb.config.diffusion_steps));
+  if (model::Name(lb.config.prediction) != b.prediction)
+    disagree("prediction", "'" + b.prediction + "'",
+             "prediction '" + std::string(model::Name(lb.config.prediction)) + "'");
   if (model::Name(lb.config.branches) != b.system)
     disagree("system", "'" + b.system + "'",
              "branches '" + std::string(model::Name(lb.config.branches)) + "'");
@@ -301,12 +310,39 @@ LoadedRun LoadRun(const std::string& path, torch::Device device) {
   train::ApplyYaml(run.state.config_yaml, file + " (config)", &run.config);
   run.ema = model::BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim,
                                run.config.seed);
-  model::Policy m = model::BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, 0);
-  m->to(device);
+  run.model = model::BuildPolicy(run.config, run.state.qpos_dim, run.state.action_dim, 0);
+  run.model->to(device);
   run.ema->to(device);
-  model::LoadCheckpoint(file, m, run.ema, nullptr);
+  model::LoadCheckpoint(file, run.model, run.ema, nullptr);
   run.ema->eval();
+  run.model->eval();
   return run;
+}
+
+void StudentAsBundle(LoadedRun* run) {
+  if (run->config.student_down_dims.empty()) return;
+  train::TrainConfig bc = run->config;
+  bc.down_dims = bc.student_down_dims;
+  bc.student_down_dims.clear();
+  bc.prediction = model::Prediction::kSample;
+  model::Policy out = model::BuildPolicy(bc, run->state.qpos_dim, run->state.action_dim, 0);
+  out->to(run->model->parameters().front().device());
+  std::map<std::string, torch::Tensor> from;
+  for (auto& [n, t] : model::NamedTensors(*run->model)) from[n] = t;
+  torch::NoGradGuard ng;
+  for (auto& [n, t] : model::NamedTensors(*out)) {
+    // The bundle's `unet` is the student; the teacher's UNet stays behind.
+    const std::string src = n.rfind("unet.", 0) == 0 ? "student." + n.substr(5) : n;
+    auto it = from.find(src);
+    if (it == from.end() || it->second.sizes() != t.sizes())
+      throw std::runtime_error("export: the distillation run has no tensor '" + src +
+                               "' for the bundle's '" + n + "'");
+    t.copy_(it->second);
+  }
+  out->eval();
+  run->config = bc;
+  run->ema = out;
+  run->model = out;
 }
 
 }  // namespace internal
@@ -372,6 +408,9 @@ ExportResult ExportBundle(const ExportOptions& o) {
   if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
     throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
   internal::LoadedRun run = internal::LoadRun(o.run);
+  const bool student = !run.config.student_down_dims.empty();
+  const std::string teacher = run.config.teacher;
+  internal::StudentAsBundle(&run);  // a D3P-CM run: the student as the bundle's UNet
 
   ExportResult r;
   BundleInfo& b = r.info;
@@ -385,6 +424,8 @@ ExportResult ExportBundle(const ExportOptions& o) {
   b.action_dim = run.state.action_dim;
   b.chunk = run.state.chunk;
   b.diffusion_steps = run.config.diffusion_steps;
+  b.prediction = model::Name(run.config.prediction);
+  if (student) b.sampling_steps = run.config.consistency_steps;
   b.qpos_center = run.state.qpos_norm.center;
   b.qpos_range = run.state.qpos_norm.range;
   b.action_center = run.state.action_norm.center;
@@ -423,13 +464,17 @@ ExportResult ExportBundle(const ExportOptions& o) {
     j["horizon"] = b.horizon;
     j["chunk"] = b.chunk;
     j["diffusion_steps"] = b.diffusion_steps;
+    if (student) {
+      j["prediction"] = b.prediction;
+      j["sampling_steps"] = b.sampling_steps;
+    }
     j["fps"] = b.fps;
     if (b.data_image_size > 0) j["data_image_size"] = b.data_image_size;
     j["normalization"] = {{"rule", "x_n = (x - center) / range"},
                           {"qpos", {{"center", b.qpos_center}, {"range", b.qpos_range}}},
                           {"action", {{"center", b.action_center}, {"range", b.action_range}}}};
     j["weights"] = {{"file", kWeights}, {"dtype", "F32"}, {"tensors", count},
-                    {"values", b.parameters}, {"ema", true}};
+                    {"values", b.parameters}, {"ema", !student}};
     j["config"] = kConfig;
     j["provenance"] = {{"dataset", b.dataset},
                        {"dataset_fingerprint", b.dataset_fingerprint},
@@ -438,6 +483,7 @@ ExportResult ExportBundle(const ExportOptions& o) {
                        {"run", o.run},
                        {"horizon_source", r.horizon_source},
                        {"d3p_version", b.created_by}};
+    if (student) j["provenance"]["teacher"] = teacher;
     if (o.onnx) {
       internal::LoadedBundle lb;
       lb.info = b;
@@ -447,7 +493,9 @@ ExportResult ExportBundle(const ExportOptions& o) {
       j["onnx"] = {{"encoder", b.onnx[0]}, {"denoiser", b.onnx[1]}, {"opset", 17},
                    {"encoder_inputs", {"images [N, V, 3, S, S] float in [0, 1]",
                                        "qpos [N, Dq] raw (normalised inside)"}},
-                   {"denoiser_inputs", {"x [B, l, Da]", "k [B] int64", "cond [B, C]"}}};
+                   {"denoiser_inputs", {"x [B, l, Da]", "k [B] int64", "cond [B, C]"}},
+                   {"denoiser_output", student ? "x0 [B, l, Da] (a consistency student)"
+                                               : "eps [B, l, Da]"}};
     }
     WriteText((tmp / kJson).string(), j.dump(2) + "\n");
   });

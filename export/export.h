@@ -65,6 +65,11 @@ struct BundleInfo {
   int horizon = 0;                   // h: steps executed per query (and the DKO offset)
   int chunk = 0;                     // l: rows of each action chunk
   int diffusion_steps = 0;           // K of training (30)
+  // What the denoiser predicts: "epsilon" (D3P, DP: K DDPM steps) or "sample" (a D3P-CM
+  // student from `d3p distill`: x0, sampled in `sampling_steps` steps, each output the next
+  // input). bundle.json "prediction" (absent = epsilon).
+  std::string prediction = "epsilon";
+  int sampling_steps = 0;            // default steps of a query (0 = K)
   double fps = 0;                    // control rate of the training data, Hz (0 = unknown)
   // Side (px) at which the training data's cameras were stored, when all are square and the same
   // (0 = unknown or mixed): a simulator renders at this size so that test images go through the
@@ -126,8 +131,10 @@ struct PolicyOptions {
   model::Device device = model::Device::kCpu;  // cuda needs a CUDA LibTorch
   BranchChoice branches = BranchChoice::kAuto;
   Aggregation aggregation = Aggregation::kAuthors;
-  int sampling_steps = 0;   // 0 = K; fewer: diffusers "leading" spacing (K = 10: 27, 24, ..., 0)
-  int test_samples = 10;    // draws of (k, eps) per branch for the test-time loss
+  int sampling_steps = 0;   // 0 = the bundle's (K, or a student's 3); fewer: diffusers
+                            // "leading" spacing (K = 30, 10 steps: 27, 24, ..., 0)
+  int test_samples = 0;     // draws of (k, eps) per branch for the test-time loss; 0 = the
+                            // bundle's: 10 (reference §6.2), 7 for a D3P-CM student (§6.6)
   double eta = 0.97;        // temporal decay of the aggregation
   int horizon = 0;          // rows executed per query; 0 = the bundle's h
   int smooth_window = -1;   // Savitzky-Golay window; -1 = the authors' h/2 + 1 (made odd by

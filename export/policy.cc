@@ -94,10 +94,14 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   }
   p->aggregator = std::make_unique<Aggregator>(ao, info.action_dim);
   // Sampling.
-  const int steps = o.sampling_steps > 0 ? o.sampling_steps : info.diffusion_steps;
+  const int steps = o.sampling_steps > 0   ? o.sampling_steps
+                    : info.sampling_steps > 0 ? info.sampling_steps
+                                              : info.diffusion_steps;
   p->timesteps = model::SamplingTimesteps(info.diffusion_steps, steps);
-  if (o.test_samples < 1)
-    throw std::invalid_argument("test_samples must be >= 1, got " + std::to_string(o.test_samples));
+  if (o.test_samples < 0)
+    throw std::invalid_argument("test_samples must be >= 1 (0 = the bundle's), got " +
+                                std::to_string(o.test_samples));
+  if (o.test_samples == 0) p->o.test_samples = info.prediction == "sample" ? 7 : 10;
   p->schedule = model::MakeNoiseSchedule(info.diffusion_steps);
   p->alphas_cumprod =
       torch::tensor(std::vector<float>(p->schedule.alphas_cumprod.begin(),
@@ -179,23 +183,29 @@ ActResult Policy::Act(const Observation& obs) {
   torch::Tensor z = model->EncodeImages(images);
   const auto t1 = now();
   const bool need_visual = p.sampled.front() == 0, need_fused = p.sampled.back() == 1;
+  // The authors' D3P-CM conditions its "visual" chunk on f_f too (reference §6.6).
+  const bool quirk = model->config.cm_authors &&
+                     model->config.prediction == model::Prediction::kSample;
   torch::Tensor visual, fused;
-  if (need_visual) {
+  if (need_visual && !quirk) {
     torch::Tensor f_u;
     if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
     visual = model->VisualCondition(z, f_u);
   }
   const auto t2 = now();
-  if (need_fused) {
+  if (need_fused || (need_visual && quirk)) {
     std::vector<float> qn(info.qpos_dim);
     for (int d = 0; d < info.qpos_dim; ++d)
       qn[d] = (obs.qpos[d] - info.qpos_center[d]) / info.qpos_range[d];
     fused = model->Fuse(z, torch::tensor(qn).reshape({1, info.qpos_dim}).to(p.device));
+    if (need_visual && quirk) visual = fused;
   }
   const auto t3 = now();
   torch::Tensor cond = nb == 2 ? torch::cat({visual, fused}) : (need_visual ? visual : fused);
+  const bool x0 = model->config.prediction == model::Prediction::kSample;
   QueryDraws d = MakeQueryDraws(p.gen, nb, static_cast<int>(p.timesteps.size()), l, da,
-                                p.o.test_samples, info.diffusion_steps);
+                                p.o.test_samples,
+                                x0 ? static_cast<int>(p.timesteps.size()) : info.diffusion_steps);
   if (cuda) {
     d.x_init = d.x_init.to(p.device);
     d.step = d.step.to(p.device);
@@ -205,7 +215,8 @@ ActResult Policy::Act(const Observation& obs) {
   torch::Tensor chunks = p.o.batched ? SampleBatched(model, cond, d, p.timesteps, p.schedule)
                                      : SampleSequential(model, cond, d, p.timesteps, p.schedule);
   const auto t4 = now();
-  torch::Tensor losses = TestTimeLoss(model, chunks, cond, d, p.alphas_cumprod, p.o.batched);
+  torch::Tensor losses =
+      TestTimeLoss(model, chunks, cond, d, p.alphas_cumprod, p.o.batched, p.timesteps);
   const auto t5 = now();
 
   std::vector<float> flat = ToVector(chunks), loss = ToVector(losses);

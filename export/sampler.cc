@@ -25,11 +25,12 @@ torch::Tensor Loop(model::Policy& model, const torch::Tensor& cond, torch::Tenso
                    const torch::Tensor& step_noise, const std::vector<int>& ts,
                    const model::NoiseSchedule& s) {
   const int ratio = s.betas.size() / ts.size();
+  const bool x0 = model->config.prediction == model::Prediction::kSample;
   auto k = torch::empty({x.size(0)}, torch::TensorOptions().dtype(torch::kLong).device(x.device()));
   for (size_t i = 0; i < ts.size(); ++i) {
     k.fill_(ts[i]);
-    auto eps = model->Denoise(x, k, cond);
-    x = model::DdpmStep(x, eps, ts[i], ts[i] - ratio, s, step_noise[i]);
+    auto out = model->Denoise(x, k, cond);
+    x = x0 ? out : model::DdpmStep(x, out, ts[i], ts[i] - ratio, s, step_noise[i]);
   }
   return x;
 }
@@ -54,15 +55,26 @@ torch::Tensor SampleSequential(model::Policy& model, const torch::Tensor& cond,
 
 torch::Tensor TestTimeLoss(model::Policy& model, const torch::Tensor& a_hat,
                            const torch::Tensor& cond, const QueryDraws& d,
-                           const torch::Tensor& alphas_cumprod, bool batched) {
+                           const torch::Tensor& alphas_cumprod, bool batched,
+                           const std::vector<int>& timesteps) {
   const int64_t b = a_hat.size(0), n = d.k.size(1);
-  auto one = [&](const torch::Tensor& a, const torch::Tensor& c, const torch::Tensor& k,
-                 const torch::Tensor& eps) {  // a [m, l, Da], k [m*n], eps [m*n, l, Da]
+  const bool x0 = model->config.prediction == model::Prediction::kSample;
+  torch::Tensor step_of;  // a student: draw index -> timestep
+  if (x0) {
+    std::vector<int64_t> map;
+    for (size_t i = 0; i < timesteps.size(); ++i)
+      map.push_back(model->config.cm_authors ? int64_t(i) : int64_t(timesteps[i]));
+    if (map.empty()) throw std::invalid_argument("test-time loss of a student: no timesteps");
+    step_of = torch::tensor(map).to(d.k.device());
+  }
+  auto one = [&](const torch::Tensor& a, const torch::Tensor& c, const torch::Tensor& draw,
+                 const torch::Tensor& eps) {  // a [m, l, Da], draw [m*n], eps [m*n, l, Da]
+    const torch::Tensor k = x0 ? step_of.index_select(0, draw) : draw;
     auto ab = alphas_cumprod.index_select(0, k).reshape({-1, 1, 1});
     auto rows = a.repeat_interleave(n, 0);
     auto x = ab.sqrt() * rows + (1 - ab).sqrt() * eps;
-    auto eps_hat = model->Denoise(x, k, c.repeat_interleave(n, 0));
-    return (eps_hat - eps).pow(2).reshape({a.size(0), -1}).mean(1);
+    auto out = model->Denoise(x, k, c.repeat_interleave(n, 0));
+    return (out - (x0 ? rows : eps)).pow(2).reshape({a.size(0), -1}).mean(1);
   };
   const auto l = a_hat.size(1), da = a_hat.size(2);
   if (batched) return one(a_hat, cond, d.k.reshape({-1}), d.eps.reshape({b * n, l, da}));

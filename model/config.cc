@@ -19,6 +19,8 @@ const base::EnumName<SwitchMode> kSwitchMode[] = {{SwitchMode::kBernoulli, "bern
 const base::EnumName<SwitchPer> kSwitchPer[] = {{SwitchPer::kSample, "sample"},
                                                         {SwitchPer::kBatch, "batch"}};
 const base::EnumName<Device> kDevice[] = {{Device::kCpu, "cpu"}, {Device::kCuda, "cuda"}};
+const base::EnumName<Prediction> kPrediction[] = {{Prediction::kEpsilon, "epsilon"},
+                                                  {Prediction::kSample, "sample"}};
 
 }  // namespace
 
@@ -38,5 +40,9 @@ SwitchMode ParseSwitchMode(const std::string& n) { return base::ParseName(n, "sw
 SwitchPer ParseSwitchPer(const std::string& n) { return base::ParseName(n, "switch_per", kSwitchPer); }
 const char* Name(Device v) { return base::NameOf(v, kDevice); }
 Device ParseDevice(const std::string& n) { return base::ParseName(n, "device", kDevice); }
+const char* Name(Prediction v) { return base::NameOf(v, kPrediction); }
+Prediction ParsePrediction(const std::string& n) {
+  return base::ParseName(n, "prediction", kPrediction);
+}
 
 }  // namespace d3p::model

@@ -25,6 +25,9 @@ enum class SwitchPer { kSample, kBatch };
 
 // Where a model runs (training or inference); cuda needs a CUDA LibTorch.
 enum class Device { kCpu, kCuda };
+// What the UNet predicts: epsilon = the noise (D3P, DP; one DDPM step per timestep), sample =
+// x0 directly (a consistency student, D3P-CM: each output is the next step's input).
+enum class Prediction { kEpsilon, kSample };
 
 // Names as in YAML ("dual", "attention", ...). Parse* throw std::invalid_argument naming the
 // value and the accepted names.
@@ -34,12 +37,14 @@ const char* Name(VisualCondition v);
 const char* Name(SwitchMode v);
 const char* Name(SwitchPer v);
 const char* Name(Device v);  // "cpu" | "cuda"
+const char* Name(Prediction v);  // "epsilon" | "sample"
 Branches ParseBranches(const std::string& name);
 FusedCondition ParseFusedCondition(const std::string& name);
 VisualCondition ParseVisualCondition(const std::string& name);
 SwitchMode ParseSwitchMode(const std::string& name);
 SwitchPer ParseSwitchPer(const std::string& name);
 Device ParseDevice(const std::string& name);
+Prediction ParsePrediction(const std::string& name);
 
 // Everything that fixes the networks and the objective. Each field is the YAML key of the same
 // name (train::TrainConfig extends this with data, optimisation and run keys; docs/train.md).
@@ -81,6 +86,20 @@ struct ModelConfig {
   double ddpm_weight_now = 0.5;               // L_ddpm(t)
   double ddpm_weight_ahead = 0.5;             // L_ddpm(t+h)
   double recon_weight = 0.0;                  // > 0: image-reconstruction loss (ablation)
+  // --- consistency distillation (D3P-CM; reference §6.6, docs/distill.md) ---
+  Prediction prediction = Prediction::kEpsilon;  // what `unet` predicts (bundles of a student: sample)
+  // Non-empty: a distillation run. A fresh ConditionalUnet1D `student` with these down_dims
+  // (paper: 256, 512, 1024) predicts x0; every other part (encoders, fusion, L_psi, K, V and
+  // `unet`, the teacher's EMA UNet) is loaded from the teacher and frozen.
+  std::vector<int> student_down_dims;
+  int cm_solver_steps = 10;            // the teacher's DDIM solver: t_n = (n+1) K/this - 1
+  int consistency_steps = 3;           // student sampling steps (K = 30: t = 20, 10, 0)
+  double cm_consistency_weight = 0.4;  // MSE(student, EMA student at the teacher's DDIM step)
+  double cm_reconstruction_weight = 0.6;  // MSE(student x0, a)
+  // The authors' test-time quirks (reference §6.6, §8.14): the "visual" chunk conditioned on
+  // f_f instead of L_psi(z), and test-time-loss steps drawn from {0 .. consistency_steps-1}
+  // instead of the sampling timesteps.
+  bool cm_authors = false;
 };
 
 // The diffusion noise schedule (diffusers DDPMScheduler, squaredcos_cap_v2), closed form.

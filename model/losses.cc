@@ -1,8 +1,10 @@
 // The D3P objective (reference §4.2-4.4) and the seeded draws it needs.
 #include <ATen/CPUGeneratorImpl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 #include "model/model.h"
 
@@ -33,7 +35,8 @@ Draws MakeDraws(const ModelConfig& c, int batch, int chunk, int da, uint64_t see
   const bool both = c.branches == Branches::kDual && c.switch_mode == SwitchMode::kBoth;
   const int n = (both ? 4 : 2) * batch;
   Draws d;
-  d.k = torch::randint(0, c.diffusion_steps, {n}, gen, torch::kLong);
+  const int k_range = c.student_down_dims.empty() ? c.diffusion_steps : c.cm_solver_steps;
+  d.k = torch::randint(0, k_range, {n}, gen, torch::kLong);
   d.noise = torch::randn({n, chunk, da}, gen, torch::kFloat);
   if (c.switch_per == SwitchPer::kBatch) {
     auto s = (torch::rand({2}, gen) < c.switch_prob).to(torch::kFloat);  // one per half
@@ -44,8 +47,82 @@ Draws MakeDraws(const ModelConfig& c, int batch, int chunk, int da, uint64_t see
   return d;
 }
 
+namespace {
+
+// The consistency objective of a distillation model (model.h, ComputeLosses).
+Losses ConsistencyLosses(Policy& model, const TensorBatch& batch, const Draws& draws,
+                         const torch::Tensor& alphas_cumprod, Policy& target) {
+  const ModelConfig& c = model->config;
+  const int64_t b = batch.images.size(0);
+  const auto dev = batch.images.device();
+  const std::vector<int> solver = SolverTimesteps(c);
+  const int skip = c.diffusion_steps / c.cm_solver_steps;
+  auto n = draws.k.slice(0, 0, b).to(torch::kCPU);
+  std::vector<int64_t> t(b), t_prev(b);
+  std::vector<float> skip_t(b), out_t(b), skip_p(b), out_p(b);
+  for (int64_t i = 0; i < b; ++i) {
+    const int64_t ni = n[i].item<int64_t>();
+    if (ni < 0 || ni >= int64_t(solver.size()))
+      throw std::invalid_argument("consistency draws: solver index " + std::to_string(ni) +
+                                  " outside [0, " + std::to_string(solver.size()) + ")");
+    t[i] = solver[ni];
+    t_prev[i] = std::max<int64_t>(t[i] - skip, 0);
+    std::tie(skip_t[i], out_t[i]) = ConsistencyScalings(int(t[i]));
+    std::tie(skip_p[i], out_p[i]) = ConsistencyScalings(int(t_prev[i]));
+  }
+  auto col = [&](const std::vector<float>& v) {
+    return torch::tensor(v).reshape({b, 1, 1}).to(dev);
+  };
+  auto kt = torch::tensor(t).to(dev), kp = torch::tensor(t_prev).to(dev);
+  auto a = batch.action.select(1, 0);  // [B, l, Da]: the t element of each pair
+  auto eps = draws.noise.slice(0, 0, b).to(dev);
+  auto ab_t = alphas_cumprod.index_select(0, kt).reshape({-1, 1, 1});
+  auto ab_p = alphas_cumprod.index_select(0, kp).reshape({-1, 1, 1});
+  auto x_t = ab_t.sqrt() * a + (1 - ab_t).sqrt() * eps;
+
+  torch::Tensor z, cond, x_prev;
+  {
+    // The frozen teacher: the condition (switch per sample) and one DDIM step of its UNet.
+    torch::NoGradGuard ng;
+    z = model->EncodeImages(batch.images.select(1, 0));
+    auto q = batch.qpos.select(1, 0);
+    torch::Tensor f_u;
+    if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
+    if (c.branches == Branches::kFused) {
+      cond = model->Fuse(z, q);
+    } else if (c.branches == Branches::kVisual) {
+      cond = model->VisualCondition(z, f_u);
+    } else {
+      auto s = draws.select.slice(0, 0, b).to(dev).unsqueeze(1);
+      cond = s * model->VisualCondition(z, f_u) + (1 - s) * model->Fuse(z, q);
+    }
+    auto eps_t = model->unet(x_t, kt, cond);
+    auto x0 = (x_t - (1 - ab_t).sqrt() * eps_t) / ab_t.sqrt();  // not clamped (the authors')
+    x_prev = ab_p.sqrt() * x0 + (1 - ab_p).sqrt() * eps_t;
+  }
+  auto pred = model->student(x_t, kt, cond);
+  auto model_pred = col(skip_t) * x_t + col(out_t) * pred;
+  torch::Tensor goal;
+  {
+    torch::NoGradGuard ng;
+    goal = col(skip_p) * x_prev + col(out_p) * target->student(x_prev, kp, cond);
+  }
+  auto consistency = Mse(model_pred, goal), reconstruction = Mse(pred, a);
+  Losses out;
+  out.z = z;
+  out.eps_hat = pred;
+  out.total = c.cm_consistency_weight * consistency + c.cm_reconstruction_weight * reconstruction;
+  out.terms.emplace_back("consistency", consistency);
+  out.terms.emplace_back("reconstruction", reconstruction);
+  return out;
+}
+
+}  // namespace
+
 Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws,
-                     const torch::Tensor& alphas_cumprod) {
+                     const torch::Tensor& alphas_cumprod, Policy* target) {
+  if (!model->student.is_empty())
+    return ConsistencyLosses(model, batch, draws, alphas_cumprod, target ? *target : model);
   const ModelConfig& c = model->config;
   const int64_t b = batch.images.size(0);
   const auto dev = batch.images.device();
@@ -60,14 +137,14 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
 
   Losses out;
   // --- L_ddpm on both halves, with the switch ---
-  torch::Tensor cond, target = a, mask = keep;
+  torch::Tensor cond, goal = a, mask = keep;
   if (c.branches == Branches::kFused) {
     cond = model->Fuse(z, q);
   } else if (c.branches == Branches::kVisual) {
     cond = model->VisualCondition(z, f_u);
   } else if (c.switch_mode == SwitchMode::kBoth) {
     cond = torch::cat({model->VisualCondition(z, f_u), model->Fuse(z, q)});
-    target = torch::cat({a, a});
+    goal = torch::cat({a, a});
     mask = torch::cat({keep, keep});
   } else {
     auto s = draws.select.to(dev).unsqueeze(1);
@@ -75,7 +152,7 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
   }
   auto k = draws.k.to(dev), eps = draws.noise.to(dev);
   auto ab = alphas_cumprod.index_select(0, k).reshape({-1, 1, 1});
-  auto noisy = ab.sqrt() * target + (1 - ab).sqrt() * eps;
+  auto noisy = ab.sqrt() * goal + (1 - ab).sqrt() * eps;
   auto eps_hat = model->Denoise(noisy, k, cond);
   auto per = ((eps_hat - eps).pow(2) * mask.unsqueeze(2)).mean({1, 2});  // [n]
   torch::Tensor l_now, l_ahead;

@@ -137,11 +137,25 @@ struct PolicyImpl : torch::nn::Module {
   ResidualMlp latent_policy{nullptr}, regress_header{nullptr}, action_header{nullptr};
   Unet1d unet{nullptr};
   std::vector<Decoder> decoders;
+  // Distillation runs only (config.student_down_dims): the consistency student, x0 prediction.
+  Unet1d student{nullptr};
 };
 TORCH_MODULE(Policy);
 
 // Builds the model, seeding torch's CPU generator with `seed` first (same seed, same weights).
+// With config.student_down_dims, every parameter but the student's is frozen (requires_grad
+// false): the teacher's parts, loaded by the caller.
 Policy BuildPolicy(const ModelConfig& c, int qpos_dim, int action_dim, uint64_t seed);
+
+// ---- consistency distillation (D3P-CM; reference §6.6) ----
+
+// The teacher's DDIM solver timesteps t_n = (n + 1) skip - 1, n = 0 .. cm_solver_steps-1, with
+// skip = K / cm_solver_steps (K = 30, 10 steps: 2, 5, ..., 29). Throws std::invalid_argument
+// when cm_solver_steps does not divide K.
+std::vector<int> SolverTimesteps(const ModelConfig& c);
+// LCM's boundary scalings at integer timestep t (sigma_data 0.5, timestep scaling 10):
+// c_skip = 0.25 / ((10 t)^2 + 0.25), c_out = 10 t / sqrt((10 t)^2 + 0.25).
+std::pair<double, double> ConsistencyScalings(int t);
 
 // One training batch on the model's device, already normalised.
 struct TensorBatch {
@@ -155,7 +169,8 @@ struct TensorBatch {
 // The random draws of one loss evaluation, made on CPU from (seed, step) so that resume and
 // the PyTorch peer reproduce them.
 struct Draws {
-  torch::Tensor k;       // [2B] int64 in [0, K): diffusion steps for (t half, t+h half)
+  torch::Tensor k;       // [2B] int64 in [0, K): diffusion steps for (t half, t+h half);
+                         // a distillation model: solver indices in [0, cm_solver_steps)
   torch::Tensor noise;   // [2B, l, Da] (or [4B, ...] with switch_mode both)
   torch::Tensor select;  // [2B] float 1 = visual branch (I_S)
 };
@@ -166,12 +181,19 @@ Draws MakeDraws(const ModelConfig& c, int batch, int chunk, int action_dim, uint
 struct Losses {
   torch::Tensor total;
   std::vector<std::pair<std::string, torch::Tensor>> terms;  // name -> scalar
-  torch::Tensor z;        // [2B, Z] clean features (t block, then t+h)
-  torch::Tensor eps_hat;  // [n, l, Da] the UNet's noise prediction
+  torch::Tensor z;        // [2B, Z] clean features (t block, then t+h); CM: [B, Z] (t only)
+  torch::Tensor eps_hat;  // [n, l, Da] the UNet's noise prediction; CM: the student's x0 [B, l, Da]
 };
 // The D3P objective (paper Eq. 6-9; reference §4) with the config's system and weights.
+// A distillation model (a `student`) gets the consistency objective instead (reference §6.6):
+// on the t half of the batch only, draws.k read as solver indices n in [0, cm_solver_steps),
+// t = t_n, t' = max(t - skip, 0); x_t = noise(a, t); the student's x0 `pred`; the teacher
+// (`unet`, frozen) takes one DDIM step x_t -> x_t'; `target` (the EMA student; null = `model`
+// itself) gives the consistency target c_skip(t') x_t' + c_out(t') target(x_t', t') without
+// gradient; total = cm_consistency_weight MSE(c_skip(t) x_t + c_out(t) pred, that) +
+// cm_reconstruction_weight MSE(pred, a), no pad mask (the authors').
 Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws,
-                     const torch::Tensor& alphas_cumprod);
+                     const torch::Tensor& alphas_cumprod, Policy* target = nullptr);
 
 // Timesteps of the reverse process with `steps` of K training steps: K-1, ..., 0 for steps = K;
 // else diffusers' "leading" spacing: t_i = i * (K / steps) for i = steps-1 .. 0. Throws

@@ -278,6 +278,14 @@ PolicyImpl::PolicyImpl(const ModelConfig& c, int dq, int da)
   if (c.recon_weight > 0)
     for (int v = 0; v < views; ++v)
       decoders.push_back(register_module("decoder_" + c.cameras[v], Decoder(c)));
+  if (!c.student_down_dims.empty()) {
+    // Built last, so the teacher's parts draw the same initial weights as the teacher's own
+    // model; they are overwritten by the teacher's anyway and stay frozen.
+    for (auto& p : parameters()) p.set_requires_grad(false);
+    ModelConfig sc = c;
+    sc.down_dims = c.student_down_dims;
+    student = register_module("student", Unet1d(da, cond_dim, sc));
+  }
 }
 
 torch::Tensor PolicyImpl::EncodeImages(const torch::Tensor& images) {

@@ -60,3 +60,24 @@ torch::Tensor DdpmStep(const torch::Tensor& x, const torch::Tensor& eps_hat, int
 }
 
 }  // namespace d3p::model
+
+namespace d3p::model {
+
+std::vector<int> SolverTimesteps(const ModelConfig& c) {
+  const int k = c.diffusion_steps, n = c.cm_solver_steps;
+  if (n < 1 || n > k || k % n != 0)
+    throw std::invalid_argument("config key 'cm_solver_steps': must divide diffusion_steps (" +
+                                std::to_string(k) + "), got " + std::to_string(n));
+  const int skip = k / n;
+  std::vector<int> t;
+  for (int i = 0; i < n; ++i) t.push_back((i + 1) * skip - 1);
+  return t;
+}
+
+std::pair<double, double> ConsistencyScalings(int t) {
+  const double sigma_data = 0.5, scaled = 10.0 * t;
+  const double d = scaled * scaled + sigma_data * sigma_data;
+  return {sigma_data * sigma_data / d, scaled / std::sqrt(d)};
+}
+
+}  // namespace d3p::model

@@ -2,8 +2,9 @@
 # image-reconstruction loss instead of the DKO constraint (recon), without the switch (both
 # branches trained on every sample: no_switch), and D3P with the 'rp. Aggr.' rule (the
 # lower-loss chunk of each query instead of the authors' aggregation), which shares D3P's
-# training run. The paper's LSTM and consistency-model rows are left out: d3p has no such
-# systems yet (no preset to train them).
+# training run; and D3P-CM, the consistency-model student distilled from each D3P run (3 sampling
+# steps instead of 30; `d3p distill`). The paper's LSTM row is not here yet: d3p has no LSTM
+# system.
 #   d3p study run studies/table3.yaml -o studies-out/table3 --jobs 2      (or --slurm)
 name: table3
 systems:
@@ -12,9 +13,8 @@ systems:
   - {name: recon, label: "recon. loss", preset: recon}
   - {name: no_switch, label: "w/o switch", preset: no_switch}
   - {name: rp_aggr, label: "rp. Aggr.", preset: paper, eval: {aggregation: lowest_loss}}
-  # The paper's two other Table III rows, "DKO replaced by LSTM" and the consistency-model
-  # student D3P-CM, are systems d3p does not have yet (issue 16); add their rows here with the
-  # presets that issue brings.
+  - {name: d3p_cm, label: "D3P-CM", preset: cm, distill: d3p}
+  # The paper's "DKO replaced by LSTM" row needs an LSTM system, which d3p does not have yet.
 tasks: [push_button, open_drawer]
 train_seeds: [0, 1, 2]
 demos: [80]

@@ -17,7 +17,7 @@ target_link_libraries(d3p PRIVATE d3p::view)
 target_sources(d3p PRIVATE convert.cc bench_convert.cc)  # d3p convert, bench convert
 target_link_libraries(d3p PRIVATE d3p::interop)
 if(D3P_WITH_TORCH)
-  target_sources(d3p PRIVATE train.cc bench_train.cc sim_eval.cc)
+  target_sources(d3p PRIVATE train.cc distill.cc bench_train.cc sim_eval.cc)
   target_link_libraries(d3p PRIVATE d3p::train)
   target_sources(d3p PRIVATE export.cc infer.cc bench_infer.cc policy_flags.cc)
   target_sources(d3p PRIVATE study.cc study_spec.cc study_stats.cc study_report.cc)  # d3p study

@@ -26,7 +26,10 @@ void AddBenchInferCommand(CLI::App& bench) {
                "(encoder, DKO, fusion, sampling, test-time loss, aggregation), one batched pass "
                "vs the authors' sequential passes on the same seeded model, interleaved in the "
                "same run; medians and the ratio.");
-  cmd->add_option("--presets", o->presets, "presets to time")->delimiter(',');
+  cmd->add_option("--presets", o->presets,
+                  "presets to time; A+B applies B onto A: paper,paper+cm compares D3P (K = 30) "
+                  "with its D3P-CM student (3 steps), and prints the speed-up over the first")
+      ->delimiter(',');
   cmd->add_option("--queries", o->queries, "timed queries per side")->default_val(3);
   cmd->add_option("--warmup", o->warmup, "untimed queries per side first")->default_val(1);
   cmd->add_option("--steps", o->sampling_steps, "sampling steps (0 = K)");
@@ -37,18 +40,22 @@ void AddBenchInferCommand(CLI::App& bench) {
   cmd->callback([o, json] {
     nlohmann::ordered_json out = {{"device", model::Name(o->device)}, {"queries", o->queries},
                                   {"presets", nlohmann::json::array()}};
+    double first_ms = 0;
     for (const auto& name : o->presets) {
       export_::BenchInferOptions one = *o;
       one.presets = {name};
       const export_::BenchInferRow r = export_::BenchInfer(one).front();
+      if (first_ms == 0) first_ms = r.batched.total_ms;
+      const double speedup = first_ms / r.batched.total_ms;
       out["presets"].push_back({{"preset", r.preset},
                                 {"parameters", r.parameters},
                                 {"sampling_steps", r.sampling_steps},
                                 {"batched", TimingJson(r.batched)},
                                 {"sequential", TimingJson(r.sequential)},
-                                {"ratio", r.ratio}});
+                                {"ratio", r.ratio},
+                                {"speedup_vs_first", speedup}});
       if (*json) continue;
-      std::printf("%s (%lld params, K = %d, %s, median of %d):\n", r.preset.c_str(),
+      std::printf("%s (%lld params, %d sampling steps, %s, median of %d):\n", r.preset.c_str(),
                   static_cast<long long>(r.parameters), r.sampling_steps, model::Name(o->device),
                   o->queries);
       std::printf("  %-16s %12s %12s\n", "ms per query", "batched", "sequential");
@@ -63,6 +70,9 @@ void AddBenchInferCommand(CLI::App& bench) {
       row("aggregation", r.batched.aggregation_ms, r.sequential.aggregation_ms);
       row("total", r.batched.total_ms, r.sequential.total_ms);
       std::printf("  batched / sequential = %.3f\n", r.ratio);
+      if (name != o->presets.front())
+        std::printf("  %s: %.2fx faster per query than %s (batched, same device, same run)\n",
+                    r.preset.c_str(), speedup, o->presets.front().c_str());
       std::fflush(stdout);
     }
     if (*json) std::cout << out.dump(2) << "\n";

@@ -37,6 +37,7 @@ void AddAugmentPreviewCommand(CLI::App& app);
 void AddRecordCommand(CLI::App& app);     // d3p record (Cyclone DDS)
 void AddReplayDdsCommand(CLI::App& app);  // d3p replay-dds
 void AddTrainCommand(CLI::App& app);  // only with D3P_WITH_TORCH
+void AddDistillCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 void AddExportCommand(CLI::App& app);  // only with D3P_WITH_TORCH
 void AddInferCommand(CLI::App& app);   // only with D3P_WITH_TORCH
 void AddSimEvalCommand(CLI::App& sim);  // `d3p sim eval`, only with D3P_WITH_TORCH

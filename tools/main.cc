@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   d3p::tools::AddBenchConvertCommand(*app.get_subcommand("bench"));
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
+  d3p::tools::AddDistillCommand(app);
   d3p::tools::AddExportCommand(app);
   d3p::tools::AddInferCommand(app);
   d3p::tools::AddStudyCommand(app);

@@ -91,16 +91,13 @@ std::string EnsureDemos(const std::string& dir, const Spec& spec, const Cell& ce
   return path;
 }
 
-nlohmann::ordered_json RunCell(const std::string& dir, const Spec& spec, const Cell& cell,
-                               int threads) {
-  const study::System& sys = spec.systems[cell.system];
-  base::Stopwatch total;
-  const std::string data = EnsureDemos(dir, spec, cell);
-  // ---- train: in DIR/runs/<key>, shared by every cell with the same train config and demos
-  // (systems that differ only in eval options train once); made under a lock, resumed from
-  // its checkpoint after a kill, skipped once train.json exists.
-  const std::string tdir = study::TrainDir(dir, spec, cell), run = tdir + "/run",
-                    bundle = tdir + "/bundle", train_json = tdir + "/train.json";
+// Trains `c` into TDIR/run once: under TDIR/lock (a cell that finds it held waits), resumed
+// from its checkpoint after a kill, skipped once TDIR/train.json exists. Returns train.json.
+// The lock is handed back held, for the caller's export.
+nlohmann::ordered_json EnsureTrained(const std::string& tdir, train::TrainConfig c,
+                                     const std::string& what, int threads,
+                                     std::unique_ptr<FileLock>* lock) {
+  const std::string run = tdir + "/run", train_json = tdir + "/train.json";
   fs::create_directories(tdir);
   auto train_lock = std::make_unique<FileLock>(tdir + "/lock", /*wait=*/false);
   if (!train_lock->held()) {
@@ -108,13 +105,12 @@ nlohmann::ordered_json RunCell(const std::string& dir, const Spec& spec, const C
     train_lock = std::make_unique<FileLock>(tdir + "/lock", /*wait=*/true);
   }
   if (!fs::exists(train_json)) {
-    train::TrainConfig c = study::CellConfig(spec, cell, data, run);
     if (threads > 0) c.threads = threads;
     const bool resume = fs::exists(run + "/checkpoint.pt");
     double before = 0;  // seconds of earlier invocations that stopped cleanly
     if (resume && fs::exists(tdir + "/train_seconds.txt"))
       before = std::stod(ReadText(tdir + "/train_seconds.txt"));
-    std::cerr << "train: " << sys.preset << " seed " << cell.train_seed << ", " << c.steps
+    std::cerr << "train: " << what << " seed " << c.seed << ", " << c.steps
               << " steps" << (resume ? " (resuming " + run + "/checkpoint.pt)" : "") << "\n";
     train::TrainCallbacks cb;
     int64_t shown = 0;
@@ -148,7 +144,35 @@ nlohmann::ordered_json RunCell(const std::string& dir, const Spec& spec, const C
                                       {"steps_per_s", r.steps_per_s}};
     base::WriteFileAtomic(train_json, t.dump(2) + "\n");
   }
-  const nlohmann::ordered_json tj = nlohmann::ordered_json::parse(ReadText(train_json));
+  *lock = std::move(train_lock);
+  return nlohmann::ordered_json::parse(ReadText(train_json));
+}
+
+nlohmann::ordered_json RunCell(const std::string& dir, const Spec& spec, const Cell& cell,
+                               int threads) {
+  const study::System& sys = spec.systems[cell.system];
+  base::Stopwatch total;
+  const std::string data = EnsureDemos(dir, spec, cell);
+  // ---- train: in DIR/runs/<key>, shared by every cell with the same train config and demos
+  // (systems that differ only in eval options train once). A distilled system (D3P-CM) first
+  // makes sure its teacher's run exists (the teacher system's own run, shared with its cells).
+  std::string teacher_run;
+  std::unique_ptr<FileLock> train_lock;
+  if (!sys.distill.empty()) {
+    const Cell tc = study::TeacherCell(spec, cell);
+    const std::string ttdir = study::TrainDir(dir, spec, tc);
+    teacher_run = ttdir + "/run";
+    EnsureTrained(ttdir, study::CellConfig(spec, tc, data, teacher_run),
+                  spec.systems[tc.system].preset + " (teacher of " + sys.name + ")", threads,
+                  &train_lock);
+    train_lock.reset();
+  }
+  const std::string tdir = study::TrainDir(dir, spec, cell), run = tdir + "/run",
+                    bundle = tdir + "/bundle";
+  const nlohmann::ordered_json tj =
+      EnsureTrained(tdir, study::CellConfig(spec, cell, data, run, teacher_run), sys.preset,
+                    threads, &train_lock);
+
   // ---- export
   if (!fs::exists(bundle + "/bundle.json")) {
     export_::ExportOptions eo;

@@ -170,7 +170,7 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
   }
   const auto presets = train::PresetNames();
   ForList(x, root["systems"], "systems", [&](const YAML::Node& n, const std::string& k) {
-    RequireMap(x, n, k, {"name", "label", "preset", "set", "horizon", "eval"});
+    RequireMap(x, n, k, {"name", "label", "preset", "set", "horizon", "eval", "distill"});
     System sys;
     if (!n["name"]) x.Fail(k + ".name", "missing (required)");
     if (!n["preset"]) x.Fail(k + ".preset", "missing (required)");
@@ -189,6 +189,20 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
     }
     if (n["set"]) sys.set = ParseSets(x, n["set"], k + ".set");
     if (n["horizon"]) sys.horizon = GetInt(x, n["horizon"], k + ".horizon", 1, 1024);
+    int teacher = -1;
+    if (n["distill"]) {
+      sys.distill = Get<std::string>(x, n["distill"], k + ".distill", "a system name");
+      for (size_t i = 0; i < s.systems.size(); ++i)
+        if (s.systems[i].name == sys.distill) teacher = int(i);
+      if (teacher < 0)
+        x.Fail(k + ".distill", "no earlier system named '" + sys.distill + "' (the teacher)");
+      if (!s.systems[teacher].distill.empty())
+        x.Fail(k + ".distill", "'" + sys.distill + "' is distilled itself; name a trained system");
+      if (n["horizon"] && sys.horizon != s.systems[teacher].horizon)
+        x.Fail(k + ".horizon", "a distilled system trains on its teacher's demos (horizon " +
+                                   std::to_string(s.systems[teacher].horizon) + ")");
+      sys.horizon = s.systems[teacher].horizon;
+    }
     if (const YAML::Node e = n["eval"]) {
       const std::string ek = k + ".eval";
       RequireMap(x, e, ek, {"horizon", "aggregation", "branches", "sampling_steps"});
@@ -211,8 +225,20 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
     }
     // Build and check this system's train config now, so that a bad key fails before any cell.
     try {
-      train::TrainConfig c = train::LoadPreset(sys.preset);
-      ApplySets(s.train, origin + ": train", &c);
+      train::TrainConfig c;
+      if (teacher >= 0) {
+        c = train::LoadPreset(s.systems[teacher].preset);
+        ApplySets(s.train, origin + ": train", &c);
+        ApplySets(s.systems[teacher].set, origin + ": " + k + " teacher set", &c);
+        train::ApplyYaml("preset: " + sys.preset, origin + ": " + k + ".preset", &c);
+        c.teacher = "(the teacher's run)";
+        if (c.student_down_dims.empty())
+          x.Fail(k + ".preset", "a distilled system needs a student preset (cm, tiny_cm), got '" +
+                                    sys.preset + "'");
+      } else {
+        c = train::LoadPreset(sys.preset);
+        ApplySets(s.train, origin + ": train", &c);
+      }
       ApplySets(sys.set, origin + ": " + k + ".set", &c);
       c.image_size = s.image_size;
       train::ValidateConfig(c);
@@ -253,11 +279,27 @@ std::vector<Cell> Cells(const Spec& s) {
   return out;
 }
 
-train::TrainConfig CellConfig(const Spec& s, const Cell& cell, const std::string& data,
-                              const std::string& out) {
+Cell TeacherCell(const Spec& s, const Cell& cell) {
   const System& sys = s.systems.at(cell.system);
-  train::TrainConfig c = train::LoadPreset(sys.preset);
-  ApplySets(s.train, s.path + ": train", &c);
+  for (const Cell& c : Cells(s))
+    if (s.systems[c.system].name == sys.distill && c.task == cell.task && c.demos == cell.demos &&
+        c.train_seed == cell.train_seed)
+      return c;
+  throw std::invalid_argument(s.path + ": system " + sys.name + " has no teacher cell");
+}
+
+train::TrainConfig CellConfig(const Spec& s, const Cell& cell, const std::string& data,
+                              const std::string& out, const std::string& teacher_run) {
+  const System& sys = s.systems.at(cell.system);
+  train::TrainConfig c;
+  if (!sys.distill.empty()) {  // the teacher's config, then the student overlay
+    c = CellConfig(s, TeacherCell(s, cell), data, "");
+    train::ApplyYaml("preset: " + sys.preset, s.path + ": system " + sys.name, &c);
+    c.teacher = teacher_run;
+  } else {
+    c = train::LoadPreset(sys.preset);
+    ApplySets(s.train, s.path + ": train", &c);
+  }
   ApplySets(sys.set, s.path + ": system " + sys.name + " set", &c);
   c.image_size = s.image_size;
   c.data = data;
@@ -278,8 +320,10 @@ std::string DemoPath(const std::string& dir, const Spec& s, const Cell& cell) {
 }
 
 std::string TrainDir(const std::string& dir, const Spec& s, const Cell& cell) {
+  const std::string teacher =
+      s.systems.at(cell.system).distill.empty() ? "" : TrainDir(dir, s, TeacherCell(s, cell)) + "/run";
   const std::string text =
-      train::ConfigToYaml(CellConfig(s, cell, DemoPath(dir, s, cell), "")) + "\n";
+      train::ConfigToYaml(CellConfig(s, cell, DemoPath(dir, s, cell), "", teacher)) + "\n";
   uint64_t h = 1469598103934665603ULL;  // FNV-1a 64
   for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ULL;
   char hex[17];

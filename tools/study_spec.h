@@ -23,6 +23,10 @@ struct System {
   std::string name;         // [A-Za-z0-9_]+, unique: part of cell ids
   std::string label;        // shown in reports ("DP*"); default = name
   std::string preset;       // configs/NAME.yaml (train::PresetNames)
+  // A distilled system (D3P-CM): the name of an earlier system whose run of the same task,
+  // demos and seed is the teacher; `preset` (cm, tiny_cm) and `set` then overlay the teacher's
+  // config, as `d3p distill` does (the study's `train` keys are the teacher's, not applied).
+  std::string distill;
   std::vector<SetKey> set;  // train config overrides, applied after the study's `train`
   int horizon = 4;          // h of the demo windows: DKO offset, the bundle's h (rows per query)
   // Runtime overrides of export_::PolicyOptions (empty / -1 = the study's or the default).
@@ -71,8 +75,12 @@ std::vector<Cell> Cells(const Spec& spec);
 
 // The train config of a cell: preset, the study's `train` keys, the system's `set`, then data,
 // out and seed (and image_size = the study's).
+// A distilled system's config is its teacher's plus the student preset and `set`, with
+// `teacher_run` as its teacher (TrainDir of TeacherCell + "/run").
 train::TrainConfig CellConfig(const Spec& spec, const Cell& cell, const std::string& data,
-                              const std::string& out);
+                              const std::string& out, const std::string& teacher_run = "");
+// The cell of a distilled system's teacher: the same task, demos and seed, the teacher system.
+Cell TeacherCell(const Spec& spec, const Cell& cell);
 
 // Folder layout of a study DIR.
 std::string CellDir(const std::string& dir, const Cell& cell);   // DIR/cells/<id>

@@ -4,18 +4,104 @@
 #include <sstream>
 
 #include "tools/cli.h"
+#include "tools/train_command.h"
 #include "train/train.h"
 
 namespace d3p::tools {
 
+void ApplySets(const std::vector<std::string>& sets, train::TrainConfig* c) {
+  for (const auto& kv : sets) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos)
+      throw std::invalid_argument("--set '" + kv + "': expected KEY=VALUE");
+    train::ApplyYaml(kv.substr(0, eq) + ": " + kv.substr(eq + 1), "--set", c);
+  }
+}
+
+void PrintCount(const train::TrainConfig& c, bool json) {
+  model::ParameterCount pc = train::CountParameters(c);
+  if (json) {
+    nlohmann::json j = {{"total", pc.total}, {"trainable", pc.trainable}};
+    for (const auto& [k, v] : pc.parts) j["parts"][k] = v;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    for (const auto& [k, v] : pc.parts) std::cout << k << ": " << v << "\n";
+    std::cout << "total: " << pc.total << " (trainable " << pc.trainable << ")\n";
+  }
+}
+
+void AddRunFlags(CLI::App* cmd, RunFlags* f) {
+  cmd->add_flag("--resume", f->resume, "continue OUT/checkpoint.pt exactly");
+  cmd->add_flag("--auto-resume", f->auto_resume,
+                "continue OUT/checkpoint.pt when it exists, else start (for requeued jobs)");
+  cmd->add_option("--dist-timeout", f->dist_timeout,
+                  "data-parallel: seconds before a rendezvous or collective that a lost or "
+                  "stuck rank holds up fails, naming the rank")
+      ->default_val(90)
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--bucket-mb", f->bucket_mb, "data-parallel: gradient allreduce bucket, MiB")
+      ->default_val(25)
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", f->json, "print the summary as JSON");
+}
+
+void RunTraining(const train::TrainConfig& c, const RunFlags& flags) {
+  const RunFlags* o = &flags;
+  // Data-parallel when a launcher (torchrun, mpirun, srun) started several processes.
+  train::ParallelOptions par;
+  par.launch = train::DetectLaunch();
+  par.timeout_s = o->dist_timeout;
+  par.bucket_mb = o->bucket_mb;
+  const bool lead = par.launch.rank == 0;  // only rank 0 talks (and writes OUT/)
+  const bool resume =
+      o->resume || (o->auto_resume && std::filesystem::exists(c.out + "/checkpoint.pt"));
+  model::ParameterCount pc = train::CountParameters(c);
+  if (!o->json && lead)
+    std::cerr << "model: " << pc.total << " parameters (" << pc.trainable << " trainable)\n";
+  Progress bar("train");
+  train::TrainCallbacks cb;
+  if (lead) cb.progress = [&bar](int64_t d, int64_t t) { bar.Update(d, t); };
+  cb.message = [o, lead](const std::string& m) {
+    if (!o->json && lead) std::cerr << "\r" << m << "\n";
+  };
+  StopOnSignals signals(/*second_kills=*/false);  // SIGINT/SIGTERM: checkpoint, then exit 130
+  cb.stop = signals.flag();
+  train::TrainResult r = train::Train(c, resume, cb, par);
+  if (!lead) {
+    if (r.interrupted) throw ExitStatus{130};
+    return;
+  }
+  if (o->json) {
+    std::cout << nlohmann::json{{"steps_done", r.steps_done}, {"interrupted", r.interrupted},
+                                {"first_loss", r.first_loss}, {"final_loss", r.final_loss},
+                                {"val_loss", r.val_loss}, {"steps_per_s", r.steps_per_s},
+                                {"data_wait_share", r.data_wait_share},
+                                {"checkpoint", r.checkpoint}, {"parameters", pc.total},
+                                {"world_size", par.launch.world_size},
+                                {"launcher", par.launch.launcher}}
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << c.out << ": " << r.steps_done << " steps, loss " << r.first_loss << " -> "
+              << r.final_loss;
+    if (r.val_loss >= 0) std::cout << ", val (EMA) " << r.val_loss;
+    std::cout << ", " << r.steps_per_s << " steps/s, data wait "
+              << 100 * r.data_wait_share << "%\n";
+  }
+  if (r.interrupted) {
+    std::cerr << "interrupted: checkpoint saved to " << r.checkpoint
+              << " (continue with --resume)\n";
+    throw ExitStatus{130};
+  }
+}
+
 void AddTrainCommand(CLI::App& app) {
-  struct Opts {
+  struct Opts : RunFlags {
     std::string config, preset, data, out, device;
     int64_t steps = 0;
     int batch = 0;
     int64_t seed = 0;
-    bool resume = false, auto_resume = false, json = false, count = false;
-    double dist_timeout = 90, bucket_mb = 25;
+    bool count = false;
     std::vector<std::string> sets;
   };
   auto o = std::make_shared<Opts>();
@@ -42,29 +128,13 @@ void AddTrainCommand(CLI::App& app) {
       cmd->add_option("--seed", o->seed, "seed of weights, sampler, augmentation and noise (>= 0)");
   cmd->add_option("--device", o->device, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
-  cmd->add_flag("--resume", o->resume, "continue OUT/checkpoint.pt exactly");
-  cmd->add_flag("--auto-resume", o->auto_resume,
-                "continue OUT/checkpoint.pt when it exists, else start (for requeued jobs)");
-  cmd->add_option("--dist-timeout", o->dist_timeout,
-                  "data-parallel: seconds before a rendezvous or collective that a lost or "
-                  "stuck rank holds up fails, naming the rank")
-      ->default_val(90)
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--bucket-mb", o->bucket_mb, "data-parallel: gradient allreduce bucket, MiB")
-      ->default_val(25)
-      ->check(CLI::PositiveNumber);
+  AddRunFlags(cmd, o.get());
   cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
-  cmd->add_flag("--json", o->json, "print the summary as JSON");
   cmd->callback([o, steps, batch, seed] {
     train::TrainConfig c;
     if (!o->preset.empty()) c = train::LoadPreset(o->preset);
     if (!o->config.empty()) train::ApplyYamlFile(o->config, &c);
-    for (const auto& kv : o->sets) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos)
-        throw std::invalid_argument("--set '" + kv + "': expected KEY=VALUE");
-      train::ApplyYaml(kv.substr(0, eq) + ": " + kv.substr(eq + 1), "--set", &c);
-    }
+    ApplySets(o->sets, &c);
     if (!o->data.empty()) c.data = o->data;
     if (!o->out.empty()) c.out = o->out;
     if (!o->device.empty()) c.device = model::ParseDevice(o->device);
@@ -76,64 +146,8 @@ void AddTrainCommand(CLI::App& app) {
                                     ": config key 'seed' must be >= 0");
       c.seed = static_cast<uint64_t>(o->seed);
     }  // steps and batch size: ValidateConfig (CountParameters, Train) names the key
-    if (o->count) {
-      model::ParameterCount pc = train::CountParameters(c);
-      if (o->json) {
-        nlohmann::json j = {{"total", pc.total}, {"trainable", pc.trainable}};
-        for (const auto& [k, v] : pc.parts) j["parts"][k] = v;
-        std::cout << j.dump(2) << "\n";
-      } else {
-        for (const auto& [k, v] : pc.parts) std::cout << k << ": " << v << "\n";
-        std::cout << "total: " << pc.total << " (trainable " << pc.trainable << ")\n";
-      }
-      return;
-    }
-    // Data-parallel when a launcher (torchrun, mpirun, srun) started several processes.
-    train::ParallelOptions par;
-    par.launch = train::DetectLaunch();
-    par.timeout_s = o->dist_timeout;
-    par.bucket_mb = o->bucket_mb;
-    const bool lead = par.launch.rank == 0;  // only rank 0 talks (and writes OUT/)
-    const bool resume =
-        o->resume || (o->auto_resume && std::filesystem::exists(c.out + "/checkpoint.pt"));
-    model::ParameterCount pc = train::CountParameters(c);
-    if (!o->json && lead)
-      std::cerr << "model: " << pc.total << " parameters (" << pc.trainable << " trainable)\n";
-    Progress bar("train");
-    train::TrainCallbacks cb;
-    if (lead) cb.progress = [&bar](int64_t d, int64_t t) { bar.Update(d, t); };
-    cb.message = [o, lead](const std::string& m) {
-      if (!o->json && lead) std::cerr << "\r" << m << "\n";
-    };
-    StopOnSignals signals(/*second_kills=*/false);  // SIGINT/SIGTERM: checkpoint, then exit 130
-    cb.stop = signals.flag();
-    train::TrainResult r = train::Train(c, resume, cb, par);
-    if (!lead) {
-      if (r.interrupted) throw ExitStatus{130};
-      return;
-    }
-    if (o->json) {
-      std::cout << nlohmann::json{{"steps_done", r.steps_done}, {"interrupted", r.interrupted},
-                                  {"first_loss", r.first_loss}, {"final_loss", r.final_loss},
-                                  {"val_loss", r.val_loss}, {"steps_per_s", r.steps_per_s},
-                                  {"data_wait_share", r.data_wait_share},
-                                  {"checkpoint", r.checkpoint}, {"parameters", pc.total},
-                                  {"world_size", par.launch.world_size},
-                                  {"launcher", par.launch.launcher}}
-                       .dump(2)
-                << "\n";
-    } else {
-      std::cout << c.out << ": " << r.steps_done << " steps, loss " << r.first_loss << " -> "
-                << r.final_loss;
-      if (r.val_loss >= 0) std::cout << ", val (EMA) " << r.val_loss;
-      std::cout << ", " << r.steps_per_s << " steps/s, data wait "
-                << 100 * r.data_wait_share << "%\n";
-    }
-    if (r.interrupted) {
-      std::cerr << "interrupted: checkpoint saved to " << r.checkpoint
-                << " (continue with --resume)\n";
-      throw ExitStatus{130};
-    }
+    if (o->count) return PrintCount(c, o->json);
+    RunTraining(c, *o);
   });
 }
 

@@ -36,6 +36,7 @@ std::string NameOf(model::SwitchMode v) { return model::Name(v); }
 std::string NameOf(model::SwitchPer v) { return model::Name(v); }
 std::string NameOf(NormGuard v) { return Name(v); }
 std::string NameOf(Device v) { return model::Name(v); }
+std::string NameOf(model::Prediction v) { return model::Name(v); }
 std::string NameOf(augment::ShareMode v) { return augment::ShareModeName(v); }
 
 [[noreturn]] void Bad(const std::string& where, const std::string& key, const YAML::Node& v,
@@ -169,6 +170,16 @@ const std::vector<Field>& Fields() {
       Dbl("ddpm_weight_now", &TrainConfig::ddpm_weight_now),
       Dbl("ddpm_weight_ahead", &TrainConfig::ddpm_weight_ahead),
       Dbl("recon_weight", &TrainConfig::recon_weight),
+      Enum("prediction", &model::ModelConfig::prediction,
+           {model::Prediction::kEpsilon, model::Prediction::kSample}),
+      List<int>("student_down_dims", &TrainConfig::student_down_dims, "a list of integers"),
+      Int("cm_solver_steps", &TrainConfig::cm_solver_steps),
+      Int("consistency_steps", &TrainConfig::consistency_steps),
+      Dbl("cm_consistency_weight", &TrainConfig::cm_consistency_weight),
+      Dbl("cm_reconstruction_weight", &TrainConfig::cm_reconstruction_weight),
+      Bool("cm_authors", &TrainConfig::cm_authors),
+      Str("teacher", &TrainConfig::teacher),
+      Dbl("cm_ema_decay", &TrainConfig::cm_ema_decay),
       Int64("steps", &TrainConfig::steps),
       Int("batch_size", &TrainConfig::batch_size),
       Dbl("lr", &TrainConfig::lr),
@@ -462,6 +473,39 @@ void ValidateConfig(const TrainConfig& c) {
   if (c.branches == Branches::kDual && c.fused_condition == model::FusedCondition::kConcat)
     throw std::invalid_argument("config key 'fused_condition': 'concat' has another width than "
                                 "the visual condition; use it with branches 'fused'");
+  // Consistency distillation (docs/distill.md).
+  Positive("cm_solver_steps", c.cm_solver_steps);
+  Positive("consistency_steps", c.consistency_steps);
+  NonNegative("cm_consistency_weight", c.cm_consistency_weight);
+  NonNegative("cm_reconstruction_weight", c.cm_reconstruction_weight);
+  if (c.consistency_steps > c.diffusion_steps)
+    throw std::invalid_argument("config key 'consistency_steps': must be <= diffusion_steps (" +
+                                std::to_string(c.diffusion_steps) + "), got " +
+                                std::to_string(c.consistency_steps));
+  if (c.student_down_dims.size() > kMaxLevels)
+    throw std::invalid_argument("config key 'student_down_dims': at most " +
+                                std::to_string(kMaxLevels) + " levels");
+  for (int d : c.student_down_dims) {
+    AtMost("student_down_dims", d, kMaxWidth);
+    if (d <= 0 || d % c.n_groups != 0)
+      throw std::invalid_argument("config key 'student_down_dims': " + std::to_string(d) +
+                                  " is not a positive multiple of n_groups");
+  }
+  if (!c.student_down_dims.empty()) {
+    if (c.prediction != model::Prediction::kEpsilon)
+      throw std::invalid_argument("config key 'prediction': a distillation run's teacher "
+                                  "predicts the noise ('epsilon'), got 'sample'");
+    if (c.diffusion_steps % c.cm_solver_steps != 0 || c.cm_solver_steps > c.diffusion_steps)
+      throw std::invalid_argument("config key 'cm_solver_steps': must divide diffusion_steps (" +
+                                  std::to_string(c.diffusion_steps) + "), got " +
+                                  std::to_string(c.cm_solver_steps));
+    if (!(c.cm_ema_decay >= 0 && c.cm_ema_decay < 1))
+      throw std::invalid_argument("config key 'cm_ema_decay': must be in [0, 1), got " +
+                                  Num(c.cm_ema_decay));
+    if (c.teacher.empty())
+      throw std::invalid_argument("config key 'teacher': a distillation run (student_down_dims "
+                                  "set) needs the teacher run; use `d3p distill TEACHER_RUN`");
+  }
 }
 
 }  // namespace d3p::train

@@ -32,6 +32,7 @@ double LrFactor(const TrainConfig& c, int64_t step) {
 }
 
 double EmaDecay(const TrainConfig& c, int64_t n) {
+  if (!c.student_down_dims.empty()) return c.cm_ema_decay;  // the EMA student: constant
   const int64_t step = std::max<int64_t>(0, n - 1);
   if (step <= 0) return 0.0;
   return std::clamp(1.0 - std::pow(1.0 + double(step), -c.ema_power), 0.0, c.ema_max);
@@ -92,7 +93,7 @@ StepResult Step(TrainingState& s, const model::TensorBatch& batch, const model::
   s.group->SetStep(s.run.step);
   r.lr = c.lr * LrFactor(c, s.run.step);
   for (auto& g : s.optim->param_groups()) g.options().set_lr(r.lr);
-  model::Losses losses = model::ComputeLosses(s.model, batch, draws, s.alphas_cumprod);
+  model::Losses losses = model::ComputeLosses(s.model, batch, draws, s.alphas_cumprod, &s.ema);
   // Global-batch means: sum over ranks of (samples x rank mean) / global samples; the same sum
   // carries the stop request (a stop on any rank stops all of them). One rank: the identity.
   const double n = double(samples);

@@ -51,6 +51,9 @@ struct TrainConfig : model::ModelConfig {
   int64_t schedule_steps = 0;    // cosine length (0 = steps)
   double ema_power = 0.75, ema_max = 0.9999;
   uint64_t seed = 42;
+  // --- distillation (student_down_dims set; docs/distill.md) ---
+  std::string teacher;           // the teacher's run folder or checkpoint.pt
+  double cm_ema_decay = 0.95;    // constant decay of the EMA student (the consistency target)
   // --- run ---
   std::string out = "runs/d3p";
   Device device = Device::kCpu;  // cuda needs a CUDA LibTorch
@@ -83,6 +86,10 @@ TrainConfig LoadPreset(const std::string& name);
 void ValidateConfig(const TrainConfig& config);
 // The config as YAML (every key), as written to OUT/config.yaml and into checkpoints.
 std::string ConfigToYaml(const TrainConfig& config);
+
+// The config a run trained with: RUN/checkpoint.pt (or RUN, a checkpoint file) as written into
+// it. Throws std::runtime_error naming the file when it cannot be read.
+TrainConfig ReadRunConfig(const std::string& run);
 
 // Parameter counts of the model a config builds, by part (no data needed). Builds the model on
 // CPU (dims from the config; qpos/action dims default to 8 when 0).

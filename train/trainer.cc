@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -57,7 +58,45 @@ TrainConfig RunOnly(TrainConfig c, const TrainConfig& from) {
   c.checkpoint_every = from.checkpoint_every;
   c.val_every = from.val_every;
   c.data = from.data;
+  c.teacher = from.teacher;  // read once, at the start of a distillation run
   return c;
+}
+
+// A distillation run starts from its teacher: every tensor of `model` and `ema` but the
+// student's is the teacher's EMA weight of the same name (the teacher's config builds the same
+// parts: the distill config is the teacher's plus the student keys). The teacher must have
+// been trained on this dataset (same normaliser, so the same conditions).
+void LoadTeacher(const TrainConfig& c, const std::string& fingerprint, model::Policy& model,
+                 model::Policy& ema) {
+  namespace fs = std::filesystem;
+  const std::string file =
+      fs::is_directory(c.teacher) ? (fs::path(c.teacher) / "checkpoint.pt").string() : c.teacher;
+  const model::RunState saved = model::ReadCheckpointState(file);
+  TrainConfig tc;
+  ApplyYaml(saved.config_yaml, file + " (config)", &tc);
+  if (!tc.student_down_dims.empty())
+    throw std::invalid_argument("teacher " + file + ": is itself a distillation run; distill "
+                                "from a D3P (or DP) run");
+  if (saved.fingerprint != fingerprint)
+    throw std::invalid_argument("teacher " + file + ": trained on another dataset (fingerprint " +
+                                saved.fingerprint + ", this run's data " + fingerprint +
+                                "); distill on the teacher's training data");
+  model::Policy tm = model::BuildPolicy(tc, saved.qpos_dim, saved.action_dim, tc.seed);
+  model::Policy te = model::BuildPolicy(tc, saved.qpos_dim, saved.action_dim, tc.seed);
+  model::LoadCheckpoint(file, tm, te, nullptr);
+  std::map<std::string, torch::Tensor> from;
+  for (auto& [n, t] : model::NamedTensors(*te)) from[n] = t;
+  torch::NoGradGuard ng;
+  for (model::Policy* m : {&model, &ema})
+    for (auto& [n, t] : model::NamedTensors(**m)) {
+      if (n.rfind("student.", 0) == 0) continue;
+      auto it = from.find(n);
+      if (it == from.end() || it->second.sizes() != t.sizes())
+        throw std::invalid_argument("teacher " + file + ": has no tensor '" + n + "' of shape " +
+                                    c10::str(t.sizes()) + " (the distill config must keep the "
+                                    "teacher's networks; only student keys may differ)");
+      t.copy_(it->second);
+    }
 }
 
 void CheckSameConfig(const TrainConfig& saved, const TrainConfig& now, const std::string& ckpt) {
@@ -159,9 +198,12 @@ TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& 
     if (lead && fs::exists(log_path))
       for (auto& r : ReadLog(log_path))
         if (r.step <= run.step) kept_rows.push_back(r);
-  } else if (lead) {
-    fs::remove(log_path);
-    fs::remove(ckpt);
+  } else {
+    if (!c.student_down_dims.empty()) LoadTeacher(c, src.fingerprint, state.model, state.ema);
+    if (lead) {
+      fs::remove(log_path);
+      fs::remove(ckpt);
+    }
   }
   // Every check passed on this rank: meet the others (a bad config fails before this).
   state.Join(parallel);
@@ -265,11 +307,20 @@ TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& 
   result.data_wait_share = step_total > 0 ? wait_total / step_total : 0;
   if (lead) {
     log.close();
-    std::vector<std::string> keys = {"loss", "diffusion", "dko_kvp", "dko_fea", "recon",
-                                     "val_loss"};
+    std::vector<std::string> keys = {"loss",  "diffusion", "dko_kvp",        "dko_fea",
+                                     "recon", "consistency", "reconstruction", "val_loss"};
     PlotCurves(ReadLog(log_path), keys, c.out + "/curves.png");
   }
   return result;
+}
+
+TrainConfig ReadRunConfig(const std::string& run) {
+  namespace fs = std::filesystem;
+  const std::string file = fs::is_directory(run) ? (fs::path(run) / "checkpoint.pt").string() : run;
+  const model::RunState saved = model::ReadCheckpointState(file);
+  TrainConfig c;
+  ApplyYaml(saved.config_yaml, file + " (config)", &c);
+  return c;
 }
 
 model::ParameterCount CountParameters(const TrainConfig& config) {

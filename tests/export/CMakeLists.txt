@@ -1,5 +1,5 @@
 if(D3P_WITH_TORCH)
-  d3p_test(export SOURCES runtime_math_test.cc bundle_test.cc policy_test.cc
+  d3p_test(export SOURCES runtime_math_test.cc bundle_test.cc policy_test.cc distill_test.cc
            DEPS d3p_export_core d3p::export d3p::train d3p::dataset ${TORCH_LIBRARIES})
   target_include_directories(export_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 else()

@@ -20,3 +20,16 @@ if [ ! -d "$work/node/node_modules/onnxruntime-node" ]; then
     echo "npm install onnxruntime-node failed (no registry?)"; exit 1; }
 fi
 NODE_PATH="$work/node/node_modules" node "$src/tests/export/ort_check.js" bundle ref
+# D3P-CM (issue 16): the distilled student's bundle exports and runs in ONNX Runtime unchanged;
+# its denoiser graph is the student (output x0).
+"$d3p" distill run --out cm --steps 2 --batch-size 2 --set workers=1 --set warmup_steps=1 >/dev/null
+"$d3p" export cm -o cm_bundle --onnx >/dev/null
+/usr/bin/python3 - <<'PY'
+import json, onnx
+b = json.load(open("cm_bundle/bundle.json"))
+assert b["prediction"] == "sample" and b["onnx"]["denoiser_output"].startswith("x0"), b
+onnx.checker.check_model(onnx.load("cm_bundle/denoiser.onnx"), full_check=True)
+print("cm_bundle: onnx checker ok")
+PY
+"$ref" cm_bundle cm_ref
+NODE_PATH="$work/node/node_modules" node "$src/tests/export/ort_check.js" cm_bundle cm_ref

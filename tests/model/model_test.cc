@@ -152,3 +152,63 @@ TEST(Model, DrawsAreSeededAndSwitchHasItsRate) {
 
 }  // namespace
 }  // namespace d3p::model
+
+namespace d3p::model {
+namespace {
+
+// D3P-CM (reference §6.6): the paper-size student, the solver grid and the scalings.
+TEST(Consistency, PaperStudentCountAndOnlyTheStudentTrains) {
+  train::TrainConfig c = train::LoadPreset("paper");
+  train::ApplyYaml("preset: cm", "test", &c);
+  c.teacher = "teacher";
+  ParameterCount pc = train::CountParameters(c);
+  int64_t student = 0;
+  for (const auto& [k, v] : pc.parts)
+    if (k == "student") student = v;
+  EXPECT_EQ(student, 63909256);  // the count of ConditionalUnet1D 256/512/1024
+  EXPECT_EQ(pc.trainable, student);
+}
+
+TEST(Consistency, SolverGridAndBoundaryScalings) {
+  ModelConfig c;
+  EXPECT_EQ(SolverTimesteps(c), (std::vector<int>{2, 5, 8, 11, 14, 17, 20, 23, 26, 29}));
+  c.cm_solver_steps = 7;
+  EXPECT_THROW(SolverTimesteps(c), std::invalid_argument);
+  auto [s0, o0] = ConsistencyScalings(0);
+  EXPECT_DOUBLE_EQ(s0, 1.0);
+  EXPECT_DOUBLE_EQ(o0, 0.0);
+  auto [s2, o2] = ConsistencyScalings(2);
+  EXPECT_NEAR(s2, 0.25 / 400.25, 1e-15);
+  EXPECT_NEAR(o2, 20 / std::sqrt(400.25), 1e-15);
+}
+
+TEST(Consistency, LossIsTheWeightedSumAndTheTargetCarriesNoGradient) {
+  train::TrainConfig c = train::LoadPreset("tiny");
+  train::ApplyYaml("preset: tiny_cm", "test", &c);
+  Policy m = BuildPolicy(c, 8, 8, 3), target = BuildPolicy(c, 8, 8, 4);
+  torch::manual_seed(1);
+  const int b = 3, s = c.image_size;
+  TensorBatch batch;
+  batch.images = torch::rand({b, 2, 2, 3, s, s});
+  batch.qpos = torch::randn({b, 2, 8});
+  batch.action = torch::randn({b, 2, 16, 8}) * 0.3;
+  batch.pad = torch::zeros({b, 2, 16});
+  Draws d = MakeDraws(c, b, 16, 8, 1, 2);
+  EXPECT_LT(d.k.max().item<int64_t>(), c.cm_solver_steps);
+  auto ab = AlphasCumprod(MakeNoiseSchedule(30), torch::kCPU);
+  Losses l = ComputeLosses(m, batch, d, ab, &target);
+  ASSERT_EQ(l.terms.size(), 2u);
+  EXPECT_NEAR(l.total.item<double>(),
+              0.4 * l.terms[0].second.item<double>() + 0.6 * l.terms[1].second.item<double>(),
+              1e-6);
+  EXPECT_EQ(l.eps_hat.sizes(), (std::vector<int64_t>{b, 16, 8}));
+  l.total.backward();
+  for (auto& item : m->named_parameters()) {
+    const bool is_student = item.key().rfind("student.", 0) == 0;
+    EXPECT_EQ(item.value().grad().defined(), is_student) << item.key();
+  }
+  for (auto& p : target->parameters()) EXPECT_FALSE(p.grad().defined());
+}
+
+}  // namespace
+}  // namespace d3p::model

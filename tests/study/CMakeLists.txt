@@ -7,6 +7,10 @@ if(D3P_WITH_TORCH)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_run_test.sh $<TARGET_FILE:d3p>
                    ${CMAKE_BINARY_DIR}/study_run_test)
   set_tests_properties(study_run_resume_report PROPERTIES LABELS "study" TIMEOUT 900)
+  add_test(NAME study_distill
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_distill_test.sh $<TARGET_FILE:d3p>
+                   ${CMAKE_BINARY_DIR}/study_distill_test)
+  set_tests_properties(study_distill PROPERTIES LABELS "study" TIMEOUT 900)
 endif()
 if(D3P_WITH_TORCH)  # through the real local Slurm of tests/cluster's fixture (ctest -L slurm)
   add_test(NAME study_slurm

@@ -250,6 +250,9 @@ class Policy(nn.Module):
         else:
             cond = c["latent_dim"] if c["visual_condition"] == "latent" else self.z_dim
         self.unet = Unet1d(da, cond, c)
+        self.student = None
+        if c.get("student_down_dims"):
+            self.student = Unet1d(da, cond, dict(c, down_dims=c["student_down_dims"]))
         self.decoders = []
         if c["recon_weight"] > 0:
             for cam in self.cams:
@@ -324,6 +327,47 @@ def losses(model, batch, draws, alphas_cumprod):
         total = total + c["recon_weight"] * rec
         terms["recon"] = rec
     return total, terms, {"z": z, "cond": cond, "eps_hat": eps_hat}
+
+
+def cm_losses(model, target, batch, draws, alphas_cumprod):
+    """Reference §6.6, the D3P-CM student step: (total, {term: value}, extras). `target` holds
+    the EMA student."""
+    c = model.c
+    b = batch["images"].shape[0]
+    K, n_solver = c["diffusion_steps"], c["cm_solver_steps"]
+    skip = K // n_solver
+    solver = [(i + 1) * skip - 1 for i in range(n_solver)]
+    n = draws["k"].long()[:b]
+    t = torch.tensor([solver[i] for i in n.tolist()])
+    tp = torch.clamp(t - skip, min=0)
+
+    def scalings(tt):
+        sc = 10.0 * tt.double()
+        return ((0.25 / (sc ** 2 + 0.25)).float().reshape(-1, 1, 1),
+                (sc / torch.sqrt(sc ** 2 + 0.25)).float().reshape(-1, 1, 1))
+
+    a = batch["action"][:, 0]
+    eps = draws["noise"][:b]
+    ab_t = alphas_cumprod[t].reshape(-1, 1, 1)
+    ab_p = alphas_cumprod[tp].reshape(-1, 1, 1)
+    x_t = ab_t.sqrt() * a + (1 - ab_t).sqrt() * eps
+    with torch.no_grad():
+        z = model.encode(batch["images"][:, 0])
+        q = batch["qpos"][:, 0]
+        u = model.latent_policy(z) if model.latent_policy is not None else None
+        s = draws["select"][:b][:, None]
+        cond = s * model.visual_cond(z, u) + (1 - s) * model.fuse(z, q)
+        e = model.unet(x_t, t, cond)
+        x0 = (x_t - (1 - ab_t).sqrt() * e) / ab_t.sqrt()
+        x_prev = ab_p.sqrt() * x0 + (1 - ab_p).sqrt() * e
+        skip_p, out_p = scalings(tp)
+        goal = skip_p * x_prev + out_p * target.student(x_prev, tp, cond)
+    pred = model.student(x_t, t, cond)
+    skip_t, out_t = scalings(t)
+    consistency = F.mse_loss(skip_t * x_t + out_t * pred, goal)
+    reconstruction = F.mse_loss(pred, a)
+    total = c["cm_consistency_weight"] * consistency + c["cm_reconstruction_weight"] * reconstruction
+    return total, {"consistency": consistency, "reconstruction": reconstruction}, {"z": z, "eps_hat": pred}
 
 
 def alphas_cumprod(steps):

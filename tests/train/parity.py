@@ -21,7 +21,16 @@ def check(d):
     batch = d3p_torch.read_tensors(os.path.join(d, "batch.d3pt"))
     draws = {"k": batch.pop("k").long(), "noise": batch.pop("noise"), "select": batch.pop("select")}
     ab = torch.tensor(d3p_torch.alphas_cumprod(c["diffusion_steps"])[0], dtype=torch.float32)
-    total, terms, extra = d3p_torch.losses(model, batch, draws, ab)
+    if c.get("student_down_dims"):
+        for prm in model.parameters():
+            prm.requires_grad_(False)
+        for prm in model.student.parameters():
+            prm.requires_grad_(True)
+        target = d3p_torch.Policy(c, 8, 8)
+        target.load_state_dict(d3p_torch.read_tensors(os.path.join(d, "target.d3pt")), strict=True)
+        total, terms, extra = d3p_torch.cm_losses(model, target, batch, draws, ab)
+    else:
+        total, terms, extra = d3p_torch.losses(model, batch, draws, ab)
     total.backward()
     exp = d3p_torch.read_tensors(os.path.join(d, "expected.d3pt"))
     params = dict(model.named_parameters())

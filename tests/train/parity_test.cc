@@ -3,6 +3,7 @@
 // loss term and the gradients of a few parameters, to 1e-5.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 
@@ -15,9 +16,17 @@ namespace {
 
 using namespace ::d3p::model;
 
+// PRESET, or TEACHER+STUDENT (the student preset applied onto the teacher's, as d3p distill).
 void Dump(const std::string& dir, const std::string& preset) {
-  TrainConfig c = LoadPreset(preset);
+  const size_t plus = preset.find('+');
+  TrainConfig c = LoadPreset(preset.substr(0, plus));
+  if (plus != std::string::npos) ApplyYaml("preset: " + preset.substr(plus + 1), "test", &c);
   Policy model = BuildPolicy(c, 8, 8, 5);
+  Policy target{nullptr};  // a distillation: the EMA student, other weights than the student's
+  if (!c.student_down_dims.empty()) {
+    target = BuildPolicy(c, 8, 8, 6);
+    WriteTensorFile(NamedTensors(*target), dir + "/target.d3pt");
+  }
   torch::manual_seed(21);
   const int b = 3, s = c.image_size;
   TensorBatch batch;
@@ -35,7 +44,7 @@ void Dump(const std::string& dir, const std::string& preset) {
                    {"qpos", batch.qpos}, {"action", batch.action}, {"pad", batch.pad},
                    {"k", d.k.to(torch::kFloat)}, {"noise", d.noise}, {"select", d.select}},
                   dir + "/batch.d3pt");
-  Losses l = ComputeLosses(model, batch, d, ab);
+  Losses l = ComputeLosses(model, batch, d, ab, target ? &target : nullptr);
   l.total.backward();
   std::vector<std::pair<std::string, torch::Tensor>> exp = {
       {"total", l.total.reshape({1})}, {"z", l.z}, {"eps_hat", l.eps_hat}};
@@ -46,7 +55,8 @@ void Dump(const std::string& dir, const std::string& preset) {
     if (p.grad().defined() &&
         (n.find("conv1.weight") != std::string::npos || n.rfind("unet.t1", 0) == 0 ||
          n.rfind("K.", 0) == 0 || n.rfind("latent_policy.first", 0) == 0 ||
-         n.rfind("fc_act", 0) == 0 || n.rfind("decoder", 0) == 0))
+         n.rfind("fc_act", 0) == 0 || n.rfind("decoder", 0) == 0 ||
+         n.rfind("student.", 0) == 0))
       exp.emplace_back("grad." + n, p.grad());
   }
   WriteTensorFile(exp, dir + "/expected.d3pt");
@@ -55,8 +65,10 @@ void Dump(const std::string& dir, const std::string& preset) {
 
 TEST(Parity, MatchesPyTorchReimplementation) {
   std::string dirs;
-  for (const char* preset : {"tiny", "tiny_dp_star", "tiny_no_switch", "tiny_recon"}) {
-    const std::string dir = testing::TempDir(std::string("parity_") + preset);
+  for (const char* preset : {"tiny", "tiny_dp_star", "tiny_no_switch", "tiny_recon", "tiny+tiny_cm"}) {
+    std::string name = preset;
+    std::replace(name.begin(), name.end(), '+', '_');
+    const std::string dir = testing::TempDir("parity_" + name);
     Dump(dir, preset);
     dirs += " " + dir;
   }
