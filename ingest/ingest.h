@@ -1,7 +1,8 @@
 // d3p::ingest: raw demonstrations -> one d3p dataset file.
 //
 // Sources: ROS 2 bags (MCAP, rosbag2 sqlite3 .db3), ROS 1 bags, RLBench episode folders,
-// robomimic HDF5, ALOHA/ACT HDF5 and the D3P authors' per-episode HDF5. Each input is opened by
+// robomimic HDF5, ALOHA/ACT HDF5, the D3P authors' per-episode HDF5, zarr replay buffers
+// (Diffusion Policy, UMI) and LeRobot v3.0 / v2.1 folders (through d3p::interop). Each input is opened by
 // the reader of its format (detected, or forced with `format`), split into episodes, decoded,
 // synchronized onto a control clock (recordings) and written with dataset::Writer in input
 // order, deterministically (same inputs and options, same bytes).
@@ -52,7 +53,7 @@ struct IngestOptions {
   std::vector<std::string> inputs;       // files or folders, in the order episodes are written
   std::string output;                    // the dataset file (written atomically)
   std::string format = "auto";           // auto | mcap | rosbag2 | rosbag1 | rlbench |
-                                         // robomimic | aloha | d3p-hdf5
+                                         // robomimic | aloha | d3p-hdf5 | zarr | lerobot
   Mapping mapping;
   double rate_hz = 10.0;                 // control clock for recordings, Hz, (0, kMaxRateHz]
   double tolerance_s = 0.1;              // max age of a camera frame at a tick, s

@@ -22,7 +22,8 @@ void AddIngestCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "ingest",
       "Convert recordings (ROS 2 MCAP / .db3, ROS 1 bags) and simulated demos (RLBench folders, "
-      "robomimic, ALOHA, D3P HDF5) into one d3p dataset. One recording is one episode; sim files "
+      "robomimic, ALOHA, D3P HDF5) and other toolkits' datasets (LeRobot v3.0 / v2.1 folders, "
+      "Diffusion Policy / UMI zarr replay buffers) into one d3p dataset. One recording is one episode; sim files "
       "hold many. Episodes are written in input order; same inputs and options, same bytes.");
   cmd->add_option("INPUTS", o->in.inputs, "recordings, files or folders")->required()->expected(1, -1);
   cmd->add_option("-o,--output", o->in.output, "output dataset (written atomically)")->required();
