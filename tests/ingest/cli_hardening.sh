@@ -56,17 +56,20 @@ cmp -s a.h5 a_copy.h5 || fail "record changed a.h5 while refusing"
 
 echo "== 8. SIGINT during ingest"
 inputs=()
-# 60 hard links of a 600 s recording: ~5 s of work after the binary's ~0.5 s start (LibTorch
-# loads). The signal comes at 2 s, while ingest converts: it must stop at the next message,
-# say so, remove the partial and keep the previous output. (A background job starts with SIGINT
-# ignored; d3p installs its handler at start, which is what is tested.)
+# 60 hard links of a 600 s recording: ~5 s of work after the binary's start (LibTorch and
+# FFmpeg load). The signal comes once s.h5.partial exists (the handler is installed before any
+# work; on a loaded machine the start alone can take seconds, so a fixed delay could signal a
+# process that has not installed it yet), while ingest converts: it must stop at the next
+# message, say so, remove the partial and keep the previous output. (A background job starts
+# with SIGINT ignored; d3p installs its handler at start, which is what is tested.)
 "$gen" big.mcap 600 || fail "cannot write big.mcap"
 for i in $(seq 0 59); do ln big.mcap "in$i.mcap"; inputs+=("in$i.mcap"); done
 echo old > s.h5
 "$d3p" ingest "${inputs[@]}" -o s.h5 "${map[@]}" > sig.out 2> sig.err &
 pid=$!
-sleep 2
-kill -0 "$pid" 2>/dev/null || fail "ingest finished within 2 s: the SIGINT test needs more input"
+for _ in $(seq 600); do [ -e s.h5.partial ] && break; kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+sleep 0.5
+kill -0 "$pid" 2>/dev/null || fail "ingest finished before the signal: the SIGINT test needs more input"
 kill -INT "$pid"
 wait "$pid"; rc=$?
 [ "$rc" = 130 ] || fail "SIGINT: exit $rc, expected 130: $(cat sig.err)"
