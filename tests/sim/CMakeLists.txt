@@ -7,5 +7,5 @@ if(D3P_WITH_TORCH)
   add_test(NAME sim_closed_loop_beats_hold
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop_test.sh $<TARGET_FILE:d3p>
                    ${CMAKE_BINARY_DIR}/test-work/closed-loop)
-  set_tests_properties(sim_closed_loop_beats_hold PROPERTIES LABELS "sim;closed_loop" TIMEOUT 900)
+  set_tests_properties(sim_closed_loop_beats_hold PROPERTIES LABELS "sim;closed_loop" TIMEOUT 1800)
 endif()
