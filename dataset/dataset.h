@@ -191,10 +191,29 @@ struct ReaderOptions {
   int chunk = 0;
   std::string pad_mode;                 // "" = the file's
   std::vector<int64_t> episodes;        // restrict windows to these episode ids (empty = all)
+  // Bound of the decoded-frame cache of Read(), bytes of decoded [H, W, 3] pixels (0 = no
+  // cache). A frame is I_t of one window and I_t+h of another: with windows read close together
+  // (train's loader_locality) the second read is a memcpy instead of a decompression. LRU over
+  // (camera, global frame); a frame larger than the bound is never cached.
+  int64_t frame_cache_bytes = 0;
+};
+
+// Counters of the decoded-frame cache (all 0 without one). Hits and misses count camera
+// images looked up by Read(): one window of V cameras makes 2V lookups.
+struct CacheStats {
+  int64_t hits = 0;
+  int64_t misses = 0;          // decompressed (and then inserted unless larger than the bound)
+  int64_t evictions = 0;       // frames dropped to stay under the bound
+  int64_t entries = 0;         // frames held now
+  int64_t bytes = 0;           // decoded pixel bytes held now, <= capacity_bytes
+  int64_t peak_bytes = 0;      // most ever held, <= capacity_bytes
+  int64_t capacity_bytes = 0;  // ReaderOptions::frame_cache_bytes
 };
 
 // Random access to windows. Safe to call Read() from many threads at once: HDF5 work (raw
-// chunk reads) is serialized, zstd decompression and assembly run in parallel.
+// chunk reads) is serialized, zstd decompression and assembly run in parallel; the frame cache
+// (ReaderOptions::frame_cache_bytes) is shared by all threads behind one mutex. Read() gives the
+// same bytes with and without the cache.
 class Reader {
  public:
   // Throws std::runtime_error "PATH: ..." as ReadInfo does.
@@ -215,8 +234,11 @@ class Reader {
   // std::runtime_error naming the HDF5 object on a read or decompression failure.
   void Read(int64_t i, Window* out) const;
   Window Read(int64_t i) const;
-  // One camera image of one global frame: [H, W, 3] into `out` (resized as needed).
+  // One camera image of one global frame: [H, W, 3] into `out` (resized as needed). Always
+  // decodes (never uses the frame cache): the bench's read + decompress bound.
   void ReadImage(int camera, int64_t frame, std::vector<uint8_t>* out) const;
+  // The frame cache's counters now (thread-safe).
+  CacheStats cache_stats() const;
   // The compressed chunk of a frame as stored, and its decompression: the bare read bound.
   void ReadRawChunk(int camera, int64_t frame, std::vector<uint8_t>* out) const;
   // All qpos / action rows, [N, D], as held in memory.
@@ -319,6 +341,12 @@ struct BenchOptions {
   uint64_t seed = 0;
   int repeats = 3;        // runs; values < 1 run once
   std::string ids_out;    // "" or a file that gets the drawn window ids, one per line (for a peer)
+  // > 0: also run the Reader with a frame cache of this many MiB (ReaderOptions::
+  // frame_cache_bytes), cold at each repeat, beside the Reader without one on the same ids.
+  int64_t cache_mb = 0;
+  // The ids of the cache runs: 0 = the random ids above; N > 0 = the first `windows` samples of
+  // train's loader_locality N sampler (docs/train.md) seeded with `seed`.
+  int locality = 0;
 };
 struct BenchResult {
   double windows_per_s = 0;           // Reader::Read
@@ -326,6 +354,12 @@ struct BenchResult {
   double bound_windows_per_s = 0;     // Reader::ReadImage of both frames of every camera
   double bound_mb_per_s = 0;
   double raw_read_windows_per_s = 0;  // Reader::ReadRawChunk alone, no decompression
+  // With BenchOptions::cache_mb > 0 (else 0), both on the cache runs' ids:
+  double nocache_windows_per_s = 0;   // Reader::Read without a cache
+  double cache_windows_per_s = 0;     // Reader::Read with the frame cache
+  double cache_hit_rate = 0;          // hits / lookups of the median-time run
+  int64_t cache_peak_bytes = 0;       // most decoded bytes the cache held in that run
+  int64_t cache_capacity_bytes = 0;
 };
 // Throws as Reader does, and std::runtime_error "FILE: has no windows to read".
 BenchResult Bench(const BenchOptions& options);

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cstring>
+#include <list>
+#include <mutex>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "dataset/dataset.h"
 #include "dataset/layout.h"
@@ -21,6 +24,74 @@ enum class ChunkPath {
   kZstd,  // one chunk per frame, d3p's zstd the only filter: raw chunk + zstd outside the lock
   kRaw,   // one chunk per frame, no filter at all: the raw chunk is the pixels
 };
+// The decoded-frame cache of Read(): LRU over keys (camera * frames + global frame), bounded
+// in decoded pixel bytes. One mutex guards the list, the index and the counters; a hit copies
+// the frame out under it (a memcpy, far cheaper than the zstd decompression it saves), so an
+// evicted frame is never still in use and the bound holds at every instant.
+class FrameCache {
+ public:
+  explicit FrameCache(int64_t capacity_bytes) { stats_.capacity_bytes = capacity_bytes; }
+
+  // Copies frame `key` into `out` and returns true when held (counts a hit), else counts a miss.
+  bool Get(int64_t key, std::vector<uint8_t>* out) {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = index_.find(key);
+    if (it == index_.end()) {
+      ++stats_.misses;
+      return false;
+    }
+    ++stats_.hits;
+    lru_.splice(lru_.begin(), lru_, it->second);
+    out->assign(it->second->pixels.begin(), it->second->pixels.end());
+    return true;
+  }
+
+  // Inserts a copy of `pixels` as `key` (most recent), evicting the least recent frames until
+  // it fits. A frame larger than the whole bound is not kept; a key already held (another
+  // thread decoded it at the same time) is only touched.
+  void Put(int64_t key, const std::vector<uint8_t>& pixels) {
+    const int64_t size = static_cast<int64_t>(pixels.size());
+    std::lock_guard<std::mutex> lock(mu_);
+    if (size > stats_.capacity_bytes) return;
+    auto it = index_.find(key);
+    if (it != index_.end()) {
+      lru_.splice(lru_.begin(), lru_, it->second);
+      return;
+    }
+    std::vector<uint8_t> buffer;  // reuses an evicted frame's allocation when there is one
+    while (stats_.bytes + size > stats_.capacity_bytes) {
+      Entry& victim = lru_.back();
+      stats_.bytes -= static_cast<int64_t>(victim.pixels.size());
+      index_.erase(victim.key);
+      buffer = std::move(victim.pixels);
+      lru_.pop_back();
+      ++stats_.evictions;
+    }
+    buffer.assign(pixels.begin(), pixels.end());
+    lru_.push_front(Entry{key, std::move(buffer)});
+    index_[key] = lru_.begin();
+    stats_.bytes += size;
+    stats_.peak_bytes = std::max(stats_.peak_bytes, stats_.bytes);
+  }
+
+  CacheStats Stats() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    CacheStats s = stats_;
+    s.entries = static_cast<int64_t>(index_.size());
+    return s;
+  }
+
+ private:
+  struct Entry {
+    int64_t key;
+    std::vector<uint8_t> pixels;  // [H, W, 3]
+  };
+  mutable std::mutex mu_;
+  std::list<Entry> lru_;  // most recent first
+  std::unordered_map<int64_t, std::list<Entry>::iterator> index_;
+  CacheStats stats_;
+};
+
 }  // namespace
 
 struct Reader::Impl {
@@ -36,6 +107,7 @@ struct Reader::Impl {
   int horizon = 0;
   int chunk = 0;
   PadMode pad_mode = PadMode::kZeroMask;
+  std::unique_ptr<FrameCache> cache;  // null without ReaderOptions::frame_cache_bytes
 
   void FillSample(int64_t frame, int64_t episode_end, Sample* s) const;
   int64_t EpisodeOf(int64_t frame) const {
@@ -76,6 +148,11 @@ Reader::Reader(const std::string& path, const ReaderOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.path = path;
+  if (options.frame_cache_bytes < 0)
+    throw std::invalid_argument(path + ": frame_cache_bytes must be >= 0, got " +
+                                std::to_string(options.frame_cache_bytes));
+  if (options.frame_cache_bytes > 0)
+    m.cache = std::make_unique<FrameCache>(options.frame_cache_bytes);
   Lock lock;
   m.file = hdf5::OpenFile(path);
   m.info = internal::ReadInfoFromFile(m.file);
@@ -144,6 +221,9 @@ const std::vector<int64_t>& Reader::windows() const { return impl_->windows; }
 const std::vector<float>& Reader::qpos() const { return impl_->qpos; }
 const std::vector<float>& Reader::action() const { return impl_->action; }
 const std::vector<int64_t>& Reader::timestamps() const { return impl_->timestamps; }
+CacheStats Reader::cache_stats() const {
+  return impl_->cache ? impl_->cache->Stats() : CacheStats{};
+}
 
 namespace {
 // Fetches the stored bytes of one frame's chunk under the HDF5 lock. Returns false when the
@@ -264,8 +344,14 @@ void Reader::Read(int64_t i, Window* out) const {
   out->now.images.resize(cams);
   out->ahead.images.resize(cams);
   for (size_t c = 0; c < cams; ++c) {
-    ReadImage(static_cast<int>(c), frame, &out->now.images[c]);
-    ReadImage(static_cast<int>(c), frame + m.horizon, &out->ahead.images[c]);
+    for (int half = 0; half < 2; ++half) {
+      const int64_t f = half == 0 ? frame : frame + m.horizon;
+      std::vector<uint8_t>* img = half == 0 ? &out->now.images[c] : &out->ahead.images[c];
+      const int64_t key = static_cast<int64_t>(c) * m.info.num_frames + f;
+      if (m.cache && m.cache->Get(key, img)) continue;
+      ReadImage(static_cast<int>(c), f, img);
+      if (m.cache) m.cache->Put(key, *img);
+    }
   }
 }
 

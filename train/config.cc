@@ -197,6 +197,7 @@ const std::vector<Field>& Fields() {
       Int("threads", &TrainConfig::threads),
       Int("workers", &TrainConfig::workers),
       Int("prefetch", &TrainConfig::prefetch),
+      Int("loader_locality", &TrainConfig::loader_locality),
       Int64("log_every", &TrainConfig::log_every),
       Int64("checkpoint_every", &TrainConfig::checkpoint_every),
       Int64("val_every", &TrainConfig::val_every),
@@ -223,7 +224,8 @@ void NonNegative(const std::string& key, double v) {
 // Upper bounds of ValidateConfig (docs/train.md lists them).
 constexpr double kMaxImageSize = 1024, kMaxBatchSize = 4096, kMaxDiffusionSteps = 10000,
                  kMaxSteps = 1e9, kMaxWidth = 8192, kMaxBlocks = 64, kMaxKernel = 63,
-                 kMaxDim = 1024, kMaxWorkers = 256, kMaxPrefetch = 1024;
+                 kMaxDim = 1024, kMaxWorkers = 256, kMaxPrefetch = 1024,
+                 kMaxLocality = 1024;
 constexpr size_t kMaxCameras = 16, kMaxLevels = 8;
 
 void AtMost(const std::string& key, double v, double most) {
@@ -415,6 +417,7 @@ void ValidateConfig(const TrainConfig& c) {
                       {"warmup_steps", double(c.warmup_steps)},
                       {"schedule_steps", double(c.schedule_steps)}, {"threads", c.threads},
                       {"val_batches", c.val_batches}, {"latent_blocks", c.latent_blocks},
+                      {"loader_locality", c.loader_locality},
                       {"qpos_dim", c.qpos_dim}, {"action_dim", c.action_dim}})
     NonNegative(k, v);
   // Sanity bounds (docs/train.md, "Limits"): far above any preset, low enough that a typo
@@ -441,6 +444,7 @@ void ValidateConfig(const TrainConfig& c) {
                             {"action_dim", c.action_dim, kMaxDim},
                             {"workers", c.workers, kMaxWorkers},
                             {"prefetch", c.prefetch, kMaxPrefetch},
+                            {"loader_locality", c.loader_locality, kMaxLocality},
                             {"threads", c.threads, kMaxWorkers},
                             {"val_batches", c.val_batches, kMaxSteps}})
     AtMost(k, v, most);

@@ -133,6 +133,9 @@ DataSource OpenData(const TrainConfig& c) {
                                   " episode(s):" + list + " (d3p split rewrites them)");
     }
   }
+  // The locality sampler draws windows sharing frames close together: a frame cache sized to
+  // its shuffle buffers decodes each of them about once (the reader's bytes are the same).
+  ro.frame_cache_bytes = LocalityCacheBytes(info, info.horizon, c.loader_locality);
   src.train = std::make_unique<dataset::Reader>(c.data, ro);
   if (src.train->num_windows() == 0)
     throw std::invalid_argument(c.data + ": split '" + c.train_split + "' has no windows");
@@ -208,14 +211,50 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
   }
 }
 
-std::vector<int64_t> CursorWindows(int64_t m, int global_batch, uint64_t seed, int64_t cursor) {
-  const int64_t epoch = cursor / m, begin = cursor % m;
-  std::vector<int64_t> perm(m);
-  for (int64_t i = 0; i < m; ++i) perm[i] = i;
+std::vector<int64_t> EpochOrder(int64_t m, uint64_t seed, int64_t epoch, int locality) {
+  if (locality < 0)
+    throw std::invalid_argument("config key 'loader_locality': must be >= 0, got " +
+                                std::to_string(locality));
   std::mt19937_64 rng(Mix(seed ^ Mix(uint64_t(epoch) + 0x5151)));
-  for (int64_t i = m - 1; i > 0; --i) std::swap(perm[i], perm[int64_t(rng() % uint64_t(i + 1))]);
+  auto shuffle = [&rng](int64_t* first, int64_t n) {
+    for (int64_t i = n - 1; i > 0; --i)
+      std::swap(first[i], first[int64_t(rng() % uint64_t(i + 1))]);
+  };
+  std::vector<int64_t> perm;
+  perm.reserve(m);
+  if (locality == 0) {
+    for (int64_t i = 0; i < m; ++i) perm.push_back(i);
+    shuffle(perm.data(), m);
+    return perm;
+  }
+  // dataset/bench.cc's LocalityIds mirrors these draws: change both together.
+  const int64_t n = locality;
+  const int64_t offset = int64_t(rng() % uint64_t(n));
+  std::vector<int64_t> grid;  // block b covers [max(b, 0), min(b + n, m))
+  for (int64_t b = offset == 0 ? 0 : offset - n; b < m; b += n) grid.push_back(b);
+  shuffle(grid.data(), int64_t(grid.size()));
+  for (int64_t b : grid)
+    for (int64_t w = std::max<int64_t>(b, 0); w < std::min(m, b + n); ++w) perm.push_back(w);
+  const int64_t buffer = kLocalityBlocksPerBuffer * n;
+  for (int64_t p = 0; p < m; p += buffer) shuffle(perm.data() + p, std::min(buffer, m - p));
+  return perm;
+}
+
+std::vector<int64_t> CursorWindows(int64_t m, int global_batch, uint64_t seed, int64_t cursor,
+                                   int locality) {
+  const int64_t epoch = cursor / m, begin = cursor % m;
+  const std::vector<int64_t> perm = EpochOrder(m, seed, epoch, locality);
   const int64_t end = std::min(m, begin + global_batch);
   return std::vector<int64_t>(perm.begin() + begin, perm.begin() + end);
+}
+
+int64_t LocalityCacheBytes(const dataset::DatasetInfo& info, int horizon, int locality) {
+  if (locality <= 0) return 0;
+  int64_t frame_set = 0;  // one frame of every camera
+  for (const auto& cam : info.cameras) frame_set += int64_t(cam.height) * cam.width * 3;
+  const int64_t buffer_frames = int64_t(kLocalityBlocksPerBuffer) * (locality + horizon);
+  constexpr int64_t kMaxBytes = int64_t(1) << 30;
+  return std::min(kMaxBytes, 2 * buffer_frames * frame_set);
 }
 
 int64_t CursorAtStep(int64_t m, int global_batch, int64_t step) {
@@ -228,8 +267,8 @@ void ShardRange(int n, int rank, int world, int* lo, int* hi) {
   *hi = int(int64_t(n) * (rank + 1) / world);
 }
 
-std::vector<int64_t> StepWindows(int64_t m, int batch, uint64_t seed, int64_t step) {
-  return CursorWindows(m, batch, seed, CursorAtStep(m, batch, step));
+std::vector<int64_t> StepWindows(int64_t m, int batch, uint64_t seed, int64_t step, int locality) {
+  return CursorWindows(m, batch, seed, CursorAtStep(m, batch, step), locality);
 }
 
 Loader::Loader(const DataSource& src, const TrainConfig& c, int64_t first, int64_t last)
@@ -270,7 +309,7 @@ void Loader::Work() {
     HostBatch batch;
     batch.step = step;
     try {
-      const auto all = CursorWindows(m, global, c_.seed, cursor);
+      const auto all = CursorWindows(m, global, c_.seed, cursor, c_.loader_locality);
       int lo = 0, hi = 0;
       ShardRange(int(all.size()), rank_, world_, &lo, &hi);
       const std::vector<int64_t> ids(all.begin() + lo, all.begin() + hi);

@@ -59,16 +59,30 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
                 const std::vector<int64_t>& windows, int64_t sample_base, int64_t batch_index,
                 bool augment, HostBatch* out);
 
-// Window ids of step `step`: epochs are seeded Fisher-Yates permutations of all windows,
+// Window ids of step `step`: epochs are seeded permutations of all windows (EpochOrder),
 // split into ceil(M / B) batches (the last one may be short, drop_last false).
-std::vector<int64_t> StepWindows(int64_t num_windows, int batch, uint64_t seed, int64_t step);
+std::vector<int64_t> StepWindows(int64_t num_windows, int batch, uint64_t seed, int64_t step,
+                                 int locality = 0);
+
+// Shuffle buffers of the locality sampler, in blocks.
+inline constexpr int kLocalityBlocksPerBuffer = 4;
+// The order of epoch `epoch`: a permutation of [0, M), a pure function of its arguments.
+// locality 0: seeded Fisher-Yates of all M windows. locality N > 0: the ids cut into blocks of
+// N consecutive windows (the grid shifted by a seeded offset in [0, N) per epoch, so the edge
+// blocks are shorter), the blocks in seeded Fisher-Yates order, then the sequence cut into
+// shuffle buffers of kLocalityBlocksPerBuffer * N positions, each shuffled by Fisher-Yates.
+// Either way every window is drawn exactly once per epoch.
+std::vector<int64_t> EpochOrder(int64_t num_windows, uint64_t seed, int64_t epoch, int locality);
 
 // The global sampler behind StepWindows: sample `cursor` is position cursor % M of epoch
-// cursor / M's permutation; a step takes min(global_batch, rest of the epoch) windows from its
+// cursor / M's EpochOrder; a step takes min(global_batch, rest of the epoch) windows from its
 // cursor. A fixed global batch gives StepWindows exactly; a resume with another world size
 // continues from the saved cursor.
 std::vector<int64_t> CursorWindows(int64_t num_windows, int global_batch, uint64_t seed,
-                                   int64_t cursor);
+                                   int64_t cursor, int locality = 0);
+// Frame cache bound OpenData gives the train reader for loader_locality N (0 for N = 0): twice
+// the decoded frames of one shuffle buffer (its windows plus h per block), all cameras.
+int64_t LocalityCacheBytes(const dataset::DatasetInfo& info, int horizon, int locality);
 // The cursor after `step` steps of a fixed global batch from cursor 0.
 int64_t CursorAtStep(int64_t num_windows, int global_batch, int64_t step);
 // Rank `rank`'s share [*lo, *hi) of a global batch of n samples (balanced, in rank order).

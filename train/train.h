@@ -60,6 +60,10 @@ struct TrainConfig : model::ModelConfig {
   int threads = 0;               // torch intra-op threads (0 = hardware)
   int workers = 2;               // loader threads
   int prefetch = 4;              // batches prefetched
+  // Sampler locality (docs/train.md, "Sampler"): 0 = plain seeded permutation per epoch; N > 0
+  // = each epoch still every window once, permuted in blocks of N consecutive windows and
+  // shuffled within buffers of 4 blocks, read through a decoded-frame cache.
+  int loader_locality = 0;
   int64_t log_every = 10;
   int64_t checkpoint_every = 500;
   int64_t val_every = 500;
