@@ -1,5 +1,5 @@
 d3p_module(dataset
-  SOURCES hdf5.cc zstd_filter.cc writer.cc reader.cc info.cc stats.cc splits.cc validate.cc
+  SOURCES hdf5.cc journal.cc zstd_filter.cc writer.cc reader.cc info.cc stats.cc splits.cc validate.cc
           merge.cc synthetic.cc bench.cc
   PRIVATE_DEPS d3p::base HDF5::HDF5 PkgConfig::ZSTD Threads::Threads nlohmann_json::nlohmann_json)
 target_link_libraries(d3p_dataset PUBLIC Threads::Threads)

@@ -264,6 +264,10 @@ struct Problem {
 struct ValidateOptions {
   bool check_images = true;   // decompress every image chunk (slow on big files)
   ProgressFn progress;
+  // Gets what is not a problem but worth saying (may be null): an interrupted append that
+  // opening completed or discarded (its journal), and the unreferenced tail bytes an
+  // interrupted append left (ignored by readers, cut by the next append).
+  std::vector<std::string>* notes = nullptr;
 };
 // Checks layout and version, shapes across streams, increasing timestamps within episodes,
 // finite values, windows inside episodes, stats consistent with the data. Returns every problem
@@ -286,7 +290,8 @@ struct SplitOptions {
 };
 std::vector<std::pair<std::string, std::vector<int64_t>>> MakeSplits(int64_t num_episodes,
                                                                       const SplitOptions& options);
-// Writes the splits into the file (atomically: copy, write, rename), replacing existing ones.
+// Writes the splits into the file (in place, atomically: dataset/journal.h), replacing existing
+// ones.
 void WriteSplits(const std::string& path,
                  const std::vector<std::pair<std::string, std::vector<int64_t>>>& splits);
 

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "base/base.h"
+#include "dataset/journal.h"
 #include "dataset/zstd_filter.h"
 
 namespace d3p::dataset::hdf5 {
@@ -84,6 +85,13 @@ void Fail(const std::string& file, const std::string& object, const std::string&
 
 namespace {
 
+// Why d3p's file driver refused the last write (": the file system refused the write (disk full
+// or file-size limit?): File too large"), or a guess when it said nothing (another driver).
+std::string DriverWhy() {
+  std::string why = journal::TakeError();
+  return why.empty() ? std::string(" (disk full?)") : ": " + why;
+}
+
 // The file name and object path of an open id, for the errors of the write helpers.
 std::string FileName(hid_t loc) {
   ssize_t n = H5Fget_name(loc, nullptr, 0);
@@ -107,13 +115,27 @@ std::string ObjectName(hid_t loc) {
 
 }  // namespace
 
+void File::CloseChecked() {
+  if (!valid()) return;
+  Lock lock;
+  journal::TakeError();
+  const hid_t id = handle_.Release();  // a failed close leaves nothing to close again
+  if (H5Fclose(id) < 0) {
+    std::string why = journal::TakeError();
+    if (why.empty()) why = path_ + ": closing failed (disk full, or objects still open)";
+    throw std::runtime_error(why);
+  }
+}
+
 void File::Flush() const {
   Lock lock;
-  if (H5Fflush(get(), H5F_SCOPE_GLOBAL) < 0) Fail(path_, "", "flush failed (disk full?)");
+  journal::TakeError();
+  if (H5Fflush(get(), H5F_SCOPE_GLOBAL) < 0) Fail(path_, "", "flush failed" + DriverWhy());
 }
 
 File OpenFile(const std::string& path, Mode mode) {
   Lock lock;
+  journal::Recover(path);
   struct stat st;
   if (stat(path.c_str(), &st) != 0) Fail(path, "", std::string("cannot open: ") + strerror(errno));
   if (S_ISDIR(st.st_mode)) Fail(path, "", "is a directory, not an HDF5 file");
@@ -121,9 +143,35 @@ File OpenFile(const std::string& path, Mode mode) {
   base::RequireRegularFile(path);
   if (mode == Mode::kReadWrite) base::IgnoreFileSizeSignal();
   if (H5Fis_hdf5(path.c_str()) <= 0) Fail(path, "", "not an HDF5 file (or its superblock is damaged)");
-  hid_t f = H5Fopen(path.c_str(), mode == Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY,
-                    H5P_DEFAULT);
-  if (f < 0) Fail(path, "", "HDF5 cannot open it: truncated or corrupt file");
+  Handle fapl(mode == Mode::kReadWrite ? journal::Fapl(false) : H5Pcreate(H5P_FILE_ACCESS));
+  journal::TakeError();
+  hid_t f = H5Fopen(path.c_str(), mode == Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl);
+  if (f < 0) {
+    std::string why = journal::TakeError();
+    if (why.empty()) why = journal::LockConflict(path, mode == Mode::kReadWrite);
+    if (!why.empty()) throw std::runtime_error(why);
+    Fail(path, "", "HDF5 cannot open it: truncated or corrupt file");
+  }
+  return File(path, Handle(f));
+}
+
+File OpenForAppend(const std::string& path, int64_t* trimmed) {
+  Lock lock;
+  journal::Recover(path);
+  base::RequireRegularFile(path);
+  base::IgnoreFileSizeSignal();
+  if (H5Fis_hdf5(path.c_str()) <= 0) Fail(path, "", "not an HDF5 file (or its superblock is damaged)");
+  Handle fapl(journal::Fapl(true));
+  journal::TakeError();
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl);
+  if (f < 0) {
+    std::string why = journal::TakeError();
+    if (why.empty()) why = journal::LockConflict(path, true);
+    if (!why.empty()) throw std::runtime_error(why);
+    Fail(path, "", "HDF5 cannot open it for appending: truncated or corrupt file");
+  }
+  const int64_t cut = journal::TrimTail(f);
+  if (trimmed) *trimmed = cut;
   return File(path, Handle(f));
 }
 
@@ -132,8 +180,15 @@ File CreateFile(const std::string& path) {
   base::IgnoreFileSizeSignal();  // past `ulimit -f` a write fails (EFBIG) instead of killing us
   Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
   H5Pset_obj_track_times(fcpl, false);
-  hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
-  if (f < 0) Fail(path, "", "cannot create (directory missing or not writable?)");
+  Handle fapl(journal::Fapl(false));
+  journal::TakeError();
+  hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl);
+  if (f < 0) {
+    std::string why = journal::TakeError();
+    if (why.find("another process") != std::string::npos) throw std::runtime_error(why);
+    Fail(path, "", "cannot create (directory missing or not writable?)" +
+                       (why.empty() ? std::string() : ": " + why));
+  }
   return File(path, Handle(f));
 }
 
@@ -561,7 +616,7 @@ void WriteSimple(hid_t file, const std::string& path, hid_t file_type, hid_t mem
   Handle d(H5Dcreate2(file, path.c_str(), file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
   if (!d.valid()) FailAt(file, path, "cannot create dataset");
   if (NumElements(dims) > 0 && H5Dwrite(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
-    FailAt(file, path, "write failed (disk full?)");
+    FailAt(file, path, "write failed" + DriverWhy());
 }
 
 }  // namespace

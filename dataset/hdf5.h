@@ -58,6 +58,12 @@ class Handle {
   Handle& operator=(Handle&& o) noexcept;
   ~Handle() { Reset(); }
   void Reset();
+  // Gives up ownership without closing: the caller closes the id.
+  hid_t Release() {
+    hid_t id = id_;
+    id_ = H5I_INVALID_HID;
+    return id;
+  }
   hid_t get() const { return id_; }
   bool valid() const { return id_ >= 0; }
   operator hid_t() const { return id_; }  // NOLINT: handles pass straight into the C API
@@ -77,8 +83,14 @@ class File {
   operator hid_t() const { return handle_.get(); }  // NOLINT: as Handle
   // H5Fflush; throws "PATH: flush failed (disk full?)".
   void Flush() const;
-  // Closes the file (a no-op when not open).
+  // Closes the file (a no-op when not open), ignoring errors: for readers, and for writers
+  // giving up (an uncommitted append is then discarded).
   void Close() { handle_.Reset(); }
+  // Closes a file a writer opened (CreateFile, OpenForAppend), which commits an append in place
+  // (dataset/journal.h). Throws "PATH: append not committed: <why>" (the file is then as it was
+  // before the append) or "PATH: <why> (the append is committed: ...)".
+  void CloseChecked();
+  Handle& handle() { return handle_; }
 
  private:
   std::string path_;
@@ -87,15 +99,26 @@ class File {
 
 enum class Mode { kRead, kReadWrite };
 
-// Opens an existing file. Throws "PATH: cannot open: <errno text>", "PATH: is a directory, not
+// Opens an existing file for reading through HDF5's own POSIX driver (or, kReadWrite, through
+// d3p's writer driver, without journaling). First completes or discards what an interrupted
+// append left (journal::Recover). Throws "PATH: another process is writing it ..." while a
+// writer holds the file's lock, and "PATH: cannot open: <errno text>", "PATH: is a directory, not
 // an HDF5 file", "PATH: not a regular file (a FIFO)" (or a device, a socket: see
 // base::RequireRegularFile; checked before HDF5 touches it, so a FIFO never blocks), "PATH: not
 // an HDF5 file (or its superblock is damaged)" or "PATH: HDF5 cannot open it: truncated or
 // corrupt file".
 File OpenFile(const std::string& path, Mode mode = Mode::kRead);
 // Creates PATH (truncating it) with object time tracking off, so that the same contents give
-// the same bytes. Throws "PATH: cannot create (directory missing or not writable?)".
+// the same bytes, through d3p's writer driver: it holds PATH's lock until closed, so a second
+// writer of the same PATH is refused ("PATH: another process is writing it ...") instead of
+// truncating the first one's file. Throws "PATH: cannot create (directory missing or not
+// writable?)".
 File CreateFile(const std::string& path);
+// Opens an existing file to append in place, journaled (dataset/journal.h): nothing below the
+// file's committed end changes until CloseChecked() commits, so a failure or a kill leaves the
+// file as it was. Holds the file's lock until closed: refused while another process reads or
+// writes it. Cuts the unreferenced tail an interrupted append left (*trimmed gets its bytes).
+File OpenForAppend(const std::string& path, int64_t* trimmed = nullptr);
 
 // Throws std::runtime_error "FILE: OBJECT: WHAT" ("FILE: WHAT" when object is empty).
 [[noreturn]] void Fail(const std::string& file, const std::string& object, const std::string& what);

@@ -5,6 +5,7 @@
 
 #include "base/base.h"
 #include "dataset/dataset.h"
+#include "dataset/journal.h"
 #include "dataset/layout.h"
 
 namespace d3p::dataset {
@@ -94,14 +95,35 @@ void WriteSplits(const std::string& path,
         throw std::invalid_argument("split " + name + ": episode " + std::to_string(id) +
                                     " does not exist (" + std::to_string(episodes) + " episodes)");
   }
-  base::ReplaceAtomic(path, [&](const std::string& partial) {
-    CopyFile(path, partial);
-    File f = hdf5::OpenFile(partial, hdf5::Mode::kReadWrite);
+  auto write = [&](const File& f) {
     hdf5::DeleteIfExists(f, kSplits);
     hdf5::CreateGroups(f, kSplits);
     for (const auto& [name, ids] : splits) hdf5::WriteInt64s(f, kSplits + "/" + name, ids);
     f.Flush();
-  });
+  };
+  // In place, journaled (dataset/journal.h): nothing changes until the commit, whatever the
+  // file's size; a failure or a kill leaves the old splits.
+  File f;
+  try {
+    f = hdf5::OpenForAppend(path);
+  } catch (const std::runtime_error& e) {
+    // Readers have it open (a training, the viewer) and hold its shared lock: write a copy and
+    // rename it over, as d3p did before; the readers keep reading the file they opened.
+    if (std::string(e.what()).find("open for reading") == std::string::npos) throw;
+    base::ReplaceAtomic(path, [&](const std::string& partial) {
+      CopyFile(path, partial);
+      write(hdf5::OpenFile(partial, hdf5::Mode::kReadWrite));
+    });
+    return;
+  }
+  try {
+    write(f);
+  } catch (...) {
+    hdf5::journal::Abandon(f);
+    f.Close();
+    throw;
+  }
+  f.CloseChecked();
 }
 
 }  // namespace d3p::dataset

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "dataset/dataset.h"
+#include "dataset/journal.h"
 #include "dataset/layout.h"
 
 namespace d3p::dataset {
@@ -90,7 +91,16 @@ std::vector<Problem> Validate(const std::string& path, const ValidateOptions& op
   std::vector<Problem> problems;
   Checker ck(&problems);
   Lock lock;  // the raw chunk checks below call the C API
+  // OpenFile would complete an interrupted append silently: do it here to say so.
+  const std::string recovered = journal::Recover(path);
+  if (!recovered.empty() && options.notes) options.notes->push_back(recovered);
   File f = OpenFile(path);
+  const int64_t tail = journal::TailBytes(f, path);
+  if (tail > 0 && options.notes)
+    options.notes->push_back(std::to_string(tail) +
+                             " bytes past the end of the HDF5 data: the unreferenced tail of an "
+                             "append that was interrupted before its commit (readers ignore it; "
+                             "the next append cuts it)");
   DatasetInfo info;
   if (!ck.Try("/", [&] { info = ReadInfoFromFile(f, false); })) return problems;
   if (info.format_version != kFormatVersion)

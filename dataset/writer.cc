@@ -12,6 +12,7 @@
 
 #include "base/base.h"
 #include "dataset/dataset.h"
+#include "dataset/journal.h"
 #include "dataset/layout.h"
 #include "dataset/writer_core.h"
 
@@ -61,6 +62,13 @@ void CopyFile(const std::string& from, const std::string& to) {
                              std::to_string(want) + " bytes (disk full or file-size limit?)");
 }
 
+// Why the file driver refused the last write (": FILE: write failed (disk full or file-size
+// limit?): File too large"), or a guess when it said nothing.
+std::string DriverWhy() {
+  std::string why = journal::TakeError();
+  return why.empty() ? std::string(" (disk full?)") : ": " + why;
+}
+
 void CheckName(const std::string& what, const std::string& name) {
   bool ok = !name.empty() && name.size() <= 64;
   for (char c : name)
@@ -79,17 +87,23 @@ WriterCore::WriterCore(const std::string& path, const WriterOptions& options)
   if (options.zstd_level < 1 || options.zstd_level > 22)
     throw std::invalid_argument("zstd level must be in 1..22");
   created_by_ = Version();
-  unlink(partial_.c_str());  // a stale partial from a killed run
+  // A stale partial of a killed run is truncated under its lock; a live writer's is refused.
   file_ = CreateFile(partial_);
 }
 
-WriterCore::WriterCore(const std::string& path) : path_(path), partial_(path + ".partial") {
+WriterCore::WriterCore(const std::string& path)
+    : path_(path), partial_(path), in_place_(true) {  // written in place: errors name it
+  // In place, journaled: nothing the file holds changes before Finish() commits.
+  file_ = OpenForAppend(path, &trimmed_tail_);
   DatasetInfo info;
-  {
-    File f = OpenFile(path);
-    info = ReadInfoFromFile(f);
-    all_qpos_ = ReadFloats(f, kQpos);
-    all_action_ = ReadFloats(f, kAction);
+  try {
+    info = ReadInfoFromFile(file_);
+    all_qpos_ = ReadFloats(file_, kQpos);
+    all_action_ = ReadFloats(file_, kAction);
+  } catch (...) {
+    journal::Abandon(file_);  // not a d3p file: close without committing anything
+    file_.Close();
+    throw;
   }
   options_.fps = info.fps;
   options_.horizon = info.horizon;
@@ -100,9 +114,6 @@ WriterCore::WriterCore(const std::string& path) : path_(path), partial_(path + "
   options_.joint_names = info.joint_names;
   options_.provenance_json = info.provenance_json;
   created_by_ = Version();
-  unlink(partial_.c_str());
-  CopyFile(path, partial_);
-  file_ = OpenFile(partial_, Mode::kReadWrite);
   cameras_ = info.cameras;
   qpos_dim_ = info.qpos_dim;
   action_dim_ = info.action_dim;
@@ -113,10 +124,15 @@ WriterCore::WriterCore(const std::string& path) : path_(path), partial_(path + "
 }
 
 WriterCore::~WriterCore() {
-  if (!finished_) {
+  if (finished_) return;
+  if (in_place_) {
+    // Give up the append: the driver commits nothing and cuts what was appended.
+    journal::Abandon(file_);
     file_.Close();
-    unlink(partial_.c_str());
+    return;
   }
+  file_.Close();
+  unlink(partial_.c_str());
 }
 
 void WriterCore::SetLayout(const std::vector<CameraInfo>& cameras, int qpos_dim, int action_dim,
@@ -302,7 +318,7 @@ void WriterCore::ExtendAndWrite(const std::string& name, const void* data, hid_t
   std::vector<hsize_t> dims(shape.begin(), shape.end());
   hsize_t old_rows = dims[0];
   dims[0] += rows;
-  if (H5Dset_extent(d, dims.data()) < 0) Fail(partial_, name, "cannot extend");
+  if (H5Dset_extent(d, dims.data()) < 0) Fail(partial_, name, "cannot extend" + DriverWhy());
   Handle fspace(H5Dget_space(d));
   std::vector<hsize_t> start(dims.size(), 0), count = dims;
   start[0] = old_rows;
@@ -311,7 +327,7 @@ void WriterCore::ExtendAndWrite(const std::string& name, const void* data, hid_t
   hsize_t n = rows * row_elems;
   Handle mspace(H5Screate_simple(1, &n, nullptr));
   if (H5Dwrite(d, mem_type, mspace, fspace, H5P_DEFAULT, data) < 0)
-    Fail(partial_, name, "write failed (disk full?)");
+    Fail(partial_, name, "write failed" + DriverWhy());
 }
 
 void WriterCore::AddCompressed(const CompressedEpisode& e) {
@@ -322,12 +338,13 @@ void WriterCore::AddCompressed(const CompressedEpisode& e) {
     Handle d = OpenDataset(file_, name);
     hsize_t dims[4] = {hsize_t(num_frames_ + t), hsize_t(cameras_[c].height),
                        hsize_t(cameras_[c].width), 3};
-    if (H5Dset_extent(d, dims) < 0) Fail(partial_, name, "cannot extend");
+    if (H5Dset_extent(d, dims) < 0) Fail(partial_, name, "cannot extend" + DriverWhy());
     for (int64_t i = 0; i < t; ++i) {
       hsize_t offset[4] = {hsize_t(num_frames_ + i), 0, 0, 0};
       const std::vector<uint8_t>& chunk = e.chunks[c][i];
       if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, chunk.size(), chunk.data()) < 0)
-        Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + i));
+        Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + i) +
+                                 DriverWhy());
     }
   }
   ExtendAndWrite(kQpos, e.qpos.data(), H5T_NATIVE_FLOAT, t, qpos_dim_);
@@ -343,7 +360,7 @@ void WriterCore::Finish() {
   if (finished_) throw std::logic_error("Writer::Finish called twice");
   if (episodes_.empty()) throw std::invalid_argument(path_ + ": no episodes to write");
   Write();
-  base::CommitPartial(path_);
+  if (!in_place_) base::CommitPartial(path_);
   finished_ = true;
 }
 
@@ -432,7 +449,8 @@ void WriterCore::Write() {
   root.Reset();
 
   file_.Flush();
-  file_.Close();
+  // Commits an append in place; a new file is renamed into place by Finish().
+  file_.CloseChecked();
 }
 
 }  // namespace internal

@@ -32,9 +32,10 @@ class WriterCore {
  public:
   // New file: the layout is created on the first episode (its cameras and dims fix the file's).
   WriterCore(const std::string& path, const WriterOptions& options);
-  // Append: copies `path` to PATH.partial and continues it.
+  // Append: continues `path` in place, journaled (dataset/journal.h): Finish() commits, and
+  // until then (or when it fails) the file stays as it was.
   explicit WriterCore(const std::string& path);
-  ~WriterCore();  // removes PATH.partial unless Finish() succeeded
+  ~WriterCore();  // unless Finish() succeeded: removes PATH.partial, or discards the append
 
   const WriterOptions& options() const { return options_; }
   void set_provenance_json(const std::string& json) { options_.provenance_json = json; }
@@ -54,6 +55,8 @@ class WriterCore {
   void Finish();
 
   const std::string& path() const { return path_; }
+  // Bytes of an interrupted append's unreferenced tail that opening for append cut.
+  int64_t trimmed_tail() const { return trimmed_tail_; }
 
  private:
   void CreateLayout();
@@ -67,6 +70,8 @@ class WriterCore {
   std::string partial_;
   WriterOptions options_;
   File file_;  // PATH.partial
+  bool in_place_ = false;
+  int64_t trimmed_tail_ = 0;
   bool layout_ready_ = false;
   bool finished_ = false;
   std::vector<CameraInfo> cameras_;

@@ -259,10 +259,13 @@ class Converter {
                     {"messages", job.messages}, {"seconds", job.seconds},
                     {"frames", out->frames},    {"spool", fs::path(spool).filename().string()}};
       bool exists = fs::exists(path);
+      std::string old_provenance;  // read before the writer takes the file's lock
       if (exists) {
         // The file's qpos dims are named: an episode whose joints are others would be appended
         // as if they were the same (merge refuses such a pair).
-        const std::vector<std::string> file_names = dataset::ReadInfo(path).joint_names;
+        const dataset::DatasetInfo file_info = dataset::ReadInfo(path);
+        old_provenance = file_info.provenance_json;
+        const std::vector<std::string>& file_names = file_info.joint_names;
         if (converted.joint_names != file_names)
           throw std::runtime_error(path + ": the episode's joints " +
                                    Joined(converted.joint_names) + " differ from the file's " +
@@ -279,7 +282,7 @@ class Converter {
       }();
       json prov;
       if (exists) {
-        json old = json::parse(dataset::ReadInfo(path).provenance_json, nullptr, false);
+        json old = json::parse(old_provenance, nullptr, false);
         if (old.is_object() && old.value("tool", "") == "d3p record") {
           prov = old;
         } else {

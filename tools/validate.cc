@@ -25,11 +25,16 @@ void AddValidateCommand(CLI::App& app) {
     dataset::ValidateOptions vo;
     vo.check_images = !o->skip_images;
     vo.progress = bar.Fn();
+    std::vector<std::string> notes;
+    vo.notes = &notes;
     std::vector<dataset::Problem> problems = dataset::Validate(o->file, vo);
+    if (!o->json)
+      for (const std::string& n : notes) std::cerr << "note: " << o->file << ": " << n << "\n";
     if (o->json) {
       nlohmann::json p = nlohmann::json::array();
       for (const auto& pr : problems) p.push_back({{"object", pr.object}, {"message", pr.message}});
-      std::cout << nlohmann::json{{"file", o->file}, {"valid", problems.empty()}, {"problems", p}}
+      std::cout << nlohmann::json{{"file", o->file}, {"valid", problems.empty()}, {"problems", p},
+                                 {"notes", notes}}
                        .dump(2)
                 << "\n";
     } else if (problems.empty()) {

@@ -61,9 +61,9 @@ for k in 1 2 4 8; do
   check "synth, limit $((size - k)) KB: no partial" test ! -e x.h5.partial
 done
 
-# ... and in split, which rewrites its input through a copy: the copy's short write is reported
-# as such (not as a corrupt file later), and the dataset is untouched.
-fails_with "split past ulimit -f" "a.h5.partial: write failed after [0-9]+ of [0-9]+ bytes" \
+# ... and in split, which writes the splits in place through the journal: the refused write is
+# reported as such (not as a corrupt file later), and the dataset is untouched byte for byte.
+fails_with "split past ulimit -f" "a.h5: .*disk full or file-size limit" \
   bash -c "ulimit -f $((size / 2)); exec '$d3p' split a.h5 --val 0.5 --seed 0"
 check "split: input untouched" cmp -s a.h5 a.orig
 check "split: no partial" test ! -e a.h5.partial
