@@ -15,6 +15,7 @@ target_link_libraries(d3p PRIVATE d3p::sim)
 target_sources(d3p PRIVATE view.cc)  # d3p view
 target_link_libraries(d3p PRIVATE d3p::view)
 target_sources(d3p PRIVATE convert.cc bench_convert.cc)  # d3p convert, bench convert
+target_sources(d3p PRIVATE bench_append.cc)  # d3p bench append
 target_link_libraries(d3p PRIVATE d3p::interop)
 if(D3P_WITH_TORCH)
   target_sources(d3p PRIVATE train.cc distill.cc bench_train.cc sim_eval.cc)

@@ -3,6 +3,7 @@
 #include <new>
 #include <string>
 
+#include "tools/bench_append.h"  // d3p bench append
 #include "tools/cli.h"
 #include "tools/convert_command.h"  // d3p convert, bench convert
 #include "tools/lint_commands.h"  // d3p lint, filter, bench lint
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   d3p::tools::AddViewCommand(app);
   d3p::tools::AddConvertCommand(app);
   d3p::tools::AddBenchConvertCommand(*app.get_subcommand("bench"));
+  d3p::tools::AddBenchAppendCommand(*app.get_subcommand("bench"));
 #ifdef D3P_WITH_TORCH
   d3p::tools::AddTrainCommand(app);
   d3p::tools::AddDistillCommand(app);
