@@ -2,11 +2,16 @@
 // input order, and record provenance.
 #include "ingest/ingest.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <condition_variable>
+#include <cstring>
 #include <filesystem>
 #include <future>
 #include <map>
@@ -128,8 +133,80 @@ std::string Num(double v) {
 bool StopRequested(const IngestOptions& o) {
   return o.stop && o.stop->load(std::memory_order_relaxed);
 }
-[[noreturn]] void ThrowStopped(const IngestOptions& o) {
+[[noreturn]] void ThrowStopped(const IngestOptions& o, int64_t committed_inputs = 0) {
+  if (o.update)
+    throw Stopped(o.output + ": stopped by a signal: " + std::to_string(committed_inputs) +
+                  " new input" + (committed_inputs == 1 ? "" : "s") +
+                  " added before it, the one in progress discarded; run the same command "
+                  "again to convert the rest");
   throw Stopped(o.output + ": stopped by a signal before it was written (nothing changed)");
+}
+
+// --update: the output's provenance, checked against this run's options.
+json UpdateBase(const IngestOptions& o) {
+  dataset::DatasetInfo info = dataset::ReadInfo(o.output);
+  json prov = json::parse(info.provenance_json, nullptr, false);
+  if (prov.is_discarded() || !prov.is_object() || !prov.contains("inputs") ||
+      !prov["inputs"].is_array() || !prov.contains("options"))
+    throw std::invalid_argument(o.output + ": its provenance lists no inputs and options (it was "
+                                "not written by d3p ingest), so --update cannot tell what it "
+                                "holds; write a new file, or d3p merge it with one");
+  json want = OptionsObject(o), have = prov["options"];
+  for (auto it = want.begin(); it != want.end(); ++it) {
+    if (it.key() == "shard") continue;  // a merged shard set is one conversion
+    if (!have.contains(it.key()) || have[it.key()] != it.value())
+      throw std::invalid_argument(
+          o.output + ": was converted with " + it.key() + " = " +
+          (have.contains(it.key()) ? have[it.key()].dump() : std::string("(unset)")) +
+          ", this run has " + it.value().dump() +
+          "; --update appends with the file's own options: give the same ones, or write a "
+          "new file");
+  }
+  return prov;
+}
+
+// --update holds OUT.lock for the whole run: the writer's own lock is released between inputs,
+// and a second --update in such a gap would decide what is new from a stale provenance and add
+// inputs twice. flock without waiting, re-checked against the path after locking (so a lock file
+// another run removed meanwhile is never trusted); removed at the end. A killed run leaves the
+// file unlocked: harmless, taken over by the next run.
+class RunLock {
+ public:
+  explicit RunLock(const std::string& output) : path_(output + ".lock") {
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (fd_ < 0)
+        throw std::runtime_error(path_ + ": cannot create the update lock: " + strerror(errno));
+      if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        ::close(fd_);
+        throw std::runtime_error(output + ": another d3p ingest --update is running on it (" +
+                                 path_ + " is locked); wait for it to finish");
+      }
+      struct stat a, b;
+      if (::fstat(fd_, &a) == 0 && ::stat(path_.c_str(), &b) == 0 && a.st_ino == b.st_ino &&
+          a.st_dev == b.st_dev)
+        return;
+      ::close(fd_);  // removed by a finishing run between our open and flock: again
+      fd_ = -1;
+    }
+    throw std::runtime_error(path_ + ": cannot take the update lock");
+  }
+  ~RunLock() {
+    if (fd_ < 0) return;
+    ::unlink(path_.c_str());
+    ::close(fd_);
+  }
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+bool SameInput(const json& a, const json& b) {
+  return a.value("path", "") == b.value("path", "") && a.value("bytes", -1) == b.value("bytes", -2) &&
+         a.value("sha256", "") == b.value("sha256", "x");
 }
 
 struct Work {
@@ -176,9 +253,49 @@ IngestReport Ingest(const IngestOptions& o) {
                                 " is out of range: it must be > 0 and at most " +
                                 Num(kMaxRateHz) + " Hz");
   if (o.image_size < 0) throw std::invalid_argument("ingest: --image-size must be >= 0");
+  if (o.update && o.shard_count > 1)
+    throw std::invalid_argument(
+        "ingest: --update with --shard: a shard's block moves when inputs are added; update the "
+        "merged file instead (d3p merge of the shards, then d3p ingest ... --update on it)");
   RefuseOutputAmongInputs(o.output, o.inputs);
 
   IngestReport report;
+  // --update: which inputs are new. `to_convert` is what this run converts; `update_fp` their
+  // fingerprints (hashed up front: they decide what is new).
+  std::vector<std::string> to_convert = o.inputs;
+  std::vector<json> update_fp;
+  json base_prov;
+  bool appending = false;  // the output exists: episodes go to it in place
+  std::optional<RunLock> run_lock;
+  if (o.update) {
+    run_lock.emplace(o.output);
+    std::error_code ec;
+    appending = std::filesystem::exists(o.output, ec);
+    if (appending) base_prov = UpdateBase(o);
+    std::vector<std::future<json>> fps;
+    for (const std::string& input : o.inputs)
+      fps.push_back(std::async(std::launch::async, [input] {
+        try {
+          return InputFingerprint(input);
+        } catch (const std::exception& e) {
+          return json{{"path", input}, {"error", e.what()}};  // reported when it is opened
+        }
+      }));
+    to_convert.clear();
+    for (size_t i = 0; i < fps.size(); ++i) {
+      json fp = fps[i].get();
+      bool known = false;
+      if (appending)
+        for (const json& have : base_prov["inputs"]) known = known || SameInput(have, fp);
+      if (known) {
+        ++report.inputs_up_to_date;
+        continue;
+      }
+      to_convert.push_back(o.inputs[i]);
+      update_fp.push_back(fp);
+    }
+    if (to_convert.empty()) return report;  // up to date
+  }
   std::vector<std::unique_ptr<Source>> sources;
   std::vector<std::string> formats;
   std::vector<Work> work;
@@ -186,7 +303,9 @@ IngestReport Ingest(const IngestOptions& o) {
   std::vector<std::string> opened;       // inputs that opened, in order
   std::vector<size_t> first_work;        // per opened input: index of its first work item
   std::vector<size_t> work_count;        //   and how many it has
-  for (const std::string& input : o.inputs) {
+  std::vector<size_t> opened_input;      // per opened input: its index in `inputs`
+  for (size_t input_index = 0; input_index < to_convert.size(); ++input_index) {
+    const std::string& input = to_convert[input_index];
     if (StopRequested(o)) ThrowStopped(o);
     try {
       struct stat st;  // a FIFO or a device would block the readers: refuse it before they open it
@@ -206,12 +325,13 @@ IngestReport Ingest(const IngestOptions& o) {
       first_work.push_back(before);
       work_count.push_back(work.size() - before);
       opened.push_back(input);
+      opened_input.push_back(input_index);
       sources.push_back(std::move(src));
       formats.push_back(format);
     } catch (const std::exception& e) {
       std::string msg = e.what();
       if (msg.rfind(input, 0) != 0) msg = input + ": " + msg;
-      if (o.strict || o.inputs.size() == 1) throw std::runtime_error(msg);
+      if (o.strict || to_convert.size() == 1) throw std::runtime_error(msg);
       report.issues.push_back({input, "", "skipped: " + msg});
     }
   }
@@ -225,8 +345,9 @@ IngestReport Ingest(const IngestOptions& o) {
     if (internal::InputOwner(first_work[j], work_count[j], j, listed, o.shard_count) ==
         o.shard_index)
       owned.push_back(static_cast<int>(j));
-  for (int j : owned)
-    fingerprints.push_back(std::async(std::launch::async, InputFingerprint, opened[j]));
+  if (!o.update)
+    for (int j : owned)
+      fingerprints.push_back(std::async(std::launch::async, InputFingerprint, opened[j]));
   if (o.shard_count > 1) {
     if (shard_first == shard_end && !work.empty())
       throw std::runtime_error(o.output + ": shard " + std::to_string(o.shard_index) + "/" +
@@ -235,7 +356,7 @@ IngestReport Ingest(const IngestOptions& o) {
                                "; use at most that many shards");
     work = std::vector<Work>(work.begin() + shard_first, work.begin() + shard_end);
   }
-  if (work.empty()) throw std::runtime_error(o.output + ": no episodes to ingest");
+  if (work.empty() && !appending) throw std::runtime_error(o.output + ": no episodes to ingest");
 
   double fps = sources.front()->fps() > 0 ? sources.front()->fps() : o.rate_hz;
   for (const auto& s : sources) {
@@ -250,7 +371,59 @@ IngestReport Ingest(const IngestOptions& o) {
   if (wo.joint_names.empty()) wo.joint_names = sources.front()->joint_names();
   if (o.mapping.action == ActionSource::kCommandTopic && !sources.front()->action_kind().empty())
     wo.action_kind = sources.front()->action_kind();
-  dataset::Writer writer = dataset::Writer::Create(o.output, wo);
+  std::optional<dataset::Writer> writer;
+  if (!o.update) writer.emplace(dataset::Writer::Create(o.output, wo));
+
+  // --update: each input is committed on its own, with the provenance of everything committed.
+  json up_inputs = appending ? base_prov["inputs"] : json::array();
+  json up_episodes = appending && base_prov.contains("episodes") ? base_prov["episodes"]
+                                                                 : json::array();
+  json up_skipped = appending && base_prov.contains("skipped") ? base_prov["skipped"]
+                                                               : json::array();
+  std::vector<size_t> last_item(opened.size());  // per opened input: its last work item + 1
+  for (size_t j = 0; j < opened.size(); ++j) last_item[j] = first_work[j] + work_count[j];
+  size_t next_input = 0;      // opened inputs before it are committed (or pending)
+  int64_t committed = 0;      // new inputs committed by this run
+  bool warned_splits = false;
+  auto open_writer = [&] {
+    if (writer) return;
+    if (appending) {
+      if (!warned_splits && !dataset::ReadInfo(o.output).splits.empty())
+        report.issues.push_back({o.output, "/splits", "its splits were dropped by the update "
+                                 "(they would not cover the new episodes): run d3p split again"});
+      warned_splits = true;
+      writer.emplace(dataset::Writer::Append(o.output));
+    } else {
+      writer.emplace(dataset::Writer::Create(o.output, wo));
+    }
+  };
+  // Commits the inputs whose work items all precede `done_items`.
+  auto commit_inputs = [&](size_t done_items) {
+    size_t upto = next_input;
+    while (upto < opened.size() && last_item[upto] <= done_items) ++upto;
+    if (upto == next_input) return;
+    if (!writer && !appending) return;  // nothing written yet: no file to record them in
+    open_writer();
+    for (size_t j = next_input; j < upto; ++j) {
+      json fp = update_fp[opened_input[j]];
+      fp["format"] = formats[j];
+      up_inputs.push_back(fp);
+    }
+    json prov = appending ? base_prov
+                          : json{{"tool", "d3p ingest"}, {"options", OptionsObject(o)}};
+    prov["version"] = dataset::Version();
+    prov["inputs"] = up_inputs;
+    prov["episodes"] = up_episodes;
+    prov["skipped"] = up_skipped;
+    writer->set_provenance_json(prov.dump());
+    if (StopRequested(o)) ThrowStopped(o, committed);
+    writer->Finish();
+    writer.reset();
+    base_prov = prov;  // what the file says now
+    appending = true;
+    committed += static_cast<int64_t>(upto - next_input);
+    next_input = upto;
+  };
 
   // Decode on `jobs` threads, at most 2*jobs episodes ahead of the writer; write in order.
   const size_t n = work.size();
@@ -298,7 +471,7 @@ IngestReport Ingest(const IngestOptions& o) {
         while (!done[i].has_value()) {
           if (StopRequested(o)) {
             lock.unlock();
-            ThrowStopped(o);
+            ThrowStopped(o, committed);
           }
           cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return done[i].has_value(); });
         }
@@ -307,12 +480,13 @@ IngestReport Ingest(const IngestOptions& o) {
         written = i + 1;
         cv.notify_all();
       }
-      if (StopRequested(o)) ThrowStopped(o);  // the episode may have been cut short by it
+      if (StopRequested(o)) ThrowStopped(o, committed);  // the episode may be cut short by it
       report.issues.insert(report.issues.end(), d.issues.begin(), d.issues.end());
       bool ok = d.ok;
       if (ok) {
         try {
-          writer.Add(std::move(d.episode));  // takes its compressed frames, keeps the rest
+          open_writer();
+          writer->Add(std::move(d.episode));  // takes its compressed frames, keeps the rest
         } catch (const std::invalid_argument& e) {
           ok = false;
           d.error = e.what();
@@ -323,7 +497,17 @@ IngestReport Ingest(const IngestOptions& o) {
         if (msg.rfind(work[i].ref.input, 0) != 0) msg = work[i].ref.label + ": " + msg;
         if (o.strict) throw std::runtime_error(msg);
         report.issues.push_back({work[i].ref.input, "", "episode skipped: " + msg});
+        up_skipped.push_back("episode skipped: " + msg);
         ++report.skipped;
+      } else if (o.update) {
+        if (!work[i].ref.splits.empty() && !warned_splits) {
+          report.issues.push_back({work[i].ref.input, "", "the splits the source gives are not "
+                                   "kept by --update: run d3p split on the result"});
+          warned_splits = true;
+        }
+        up_episodes.push_back({{"input", work[i].ref.input}, {"key", work[i].ref.key},
+                               {"frames", d.episode.num_frames}});
+        report.episodes.push_back(std::move(d.report));
       } else {
         for (const std::string& name : work[i].ref.splits) {
           auto it = std::find_if(splits.begin(), splits.end(),
@@ -335,8 +519,10 @@ IngestReport Ingest(const IngestOptions& o) {
                             {"frames", d.episode.num_frames}});
         report.episodes.push_back(std::move(d.report));
       }
+      if (o.update) commit_inputs(i + 1);
       if (o.progress) o.progress(static_cast<int64_t>(i + 1), static_cast<int64_t>(n));
     }
+    if (o.update) commit_inputs(n);
   } catch (...) {
     {
       std::lock_guard<std::mutex> lock(mu);
@@ -347,6 +533,12 @@ IngestReport Ingest(const IngestOptions& o) {
     throw;
   }
   for (auto& t : pool) t.join();
+  if (o.update) {
+    if (!writer && !appending && report.episodes.empty())
+      throw std::runtime_error(o.output + ": every episode was skipped; first problem: " +
+                               (report.issues.empty() ? "?" : report.issues.front().message));
+    return report;
+  }
   if (report.episodes.empty())
     throw std::runtime_error(o.output + ": every episode was skipped; first problem: " +
                              (report.issues.empty() ? "?" : report.issues.front().message));
@@ -372,10 +564,10 @@ IngestReport Ingest(const IngestOptions& o) {
                      {"input_ids", owned},      {"common_skipped", open_skips},
                      {"split_order", split_order}};
   }
-  writer.set_provenance_json(prov.dump());
-  writer.set_splits(splits);
+  writer->set_provenance_json(prov.dump());
+  writer->set_splits(splits);
   if (StopRequested(o)) ThrowStopped(o);
-  writer.Finish();
+  writer->Finish();
   return report;
 }
 

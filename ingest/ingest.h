@@ -66,6 +66,12 @@ struct IngestOptions {
   int shard_index = 0;                   // with shard_count > 1: convert the contiguous block
   int shard_count = 1;                   //   I*E/N .. (I+1)*E/N of the E episodes (MergeShards)
   bool depth = false;                    // RLBench: also decode depth PNGs (near/far)
+  // Incremental conversion (`--update`): when `output` exists, append only the inputs whose
+  // (path, bytes, sha256) are not among its provenance's inputs, in input order, each input
+  // committed in place on its own (dataset/journal.h), so a kill loses at most the input being
+  // converted and the next --update converts it. The options must equal the file's. When
+  // `output` does not exist, the first input creates it and the rest are appended.
+  bool update = false;
   dataset::ProgressFn progress;          // episodes done / total
   // When set and it becomes true (a signal handler's flag), Ingest stops between inputs, between
   // episodes and between the messages of a recording, removes the partial output and throws
@@ -103,7 +109,8 @@ struct EpisodeReport {
 };
 
 struct IngestReport {
-  std::vector<EpisodeReport> episodes;  // written, in order
+  std::vector<EpisodeReport> episodes;  // written (by this run), in order
+  int64_t inputs_up_to_date = 0;        // --update: inputs already in the output, not converted
   std::vector<Issue> issues;            // every defect seen, skipped episodes included
   int64_t skipped = 0;                  // episodes skipped (non-strict mode)
 };

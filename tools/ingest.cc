@@ -35,6 +35,11 @@ void AddIngestCommand(CLI::App& app) {
   cmd->add_flag("--strict", o->in.strict, "a bad recording or episode fails the run");
   cmd->add_option("--shard", o->shard, "I/N: convert block I of N of the episode list (job arrays; `d3p merge` of all N shards = the unsharded file)");
   cmd->add_flag("--depth", o->in.depth, "RLBench: also decode depth");
+  cmd->add_flag("--update", o->in.update,
+                "incremental: append to OUT only the inputs not already in it (by path, size and "
+                "sha256 in its provenance), in input order, each committed in place on its own; "
+                "after a kill, the same command finishes the work (no input twice, none missing). "
+                "The options must be the file's own");
   cmd->add_option("--report", o->report, "write the ingest report (rates, drops, skew) as JSON");
   cmd->add_flag("--json", o->json, "print the report as JSON");
   cmd->callback([o, cmd] {
@@ -57,9 +62,12 @@ void AddIngestCommand(CLI::App& app) {
       in.stop = signals.flag();
       try {
         report = ingest::Ingest(in);
-      } catch (const ingest::Stopped&) {
-        std::cerr << "d3p ingest: interrupted: " << in.output
-                  << " was not written (its partial file removed)\n";
+      } catch (const ingest::Stopped& e) {
+        if (in.update)
+          std::cerr << "d3p ingest: interrupted: " << e.what() << "\n";
+        else
+          std::cerr << "d3p ingest: interrupted: " << in.output
+                    << " was not written (its partial file removed)\n";
         throw ExitStatus{130};
       }
       in.stop = nullptr;
@@ -76,10 +84,19 @@ void AddIngestCommand(CLI::App& app) {
       std::cout << ingest::ReportJson(report) << "\n";
     } else {
       dataset::DatasetInfo info = dataset::ReadInfo(in.output);
-      std::cout << in.output << ": " << report.episodes.size() << " episodes, "
-                << info.num_frames << " frames, " << info.num_windows << " windows"
-                << (report.skipped ? ", " + std::to_string(report.skipped) + " skipped" : "")
-                << "\n";
+      if (in.update)
+        std::cout << in.output << ": " << report.episodes.size() << " new episodes ("
+                  << report.inputs_up_to_date << " input"
+                  << (report.inputs_up_to_date == 1 ? "" : "s") << " already in it); it has "
+                  << info.episodes.size() << " episodes, " << info.num_frames << " frames, "
+                  << info.num_windows << " windows"
+                  << (report.skipped ? ", " + std::to_string(report.skipped) + " skipped" : "")
+                  << "\n";
+      else
+        std::cout << in.output << ": " << report.episodes.size() << " episodes, "
+                  << info.num_frames << " frames, " << info.num_windows << " windows"
+                  << (report.skipped ? ", " + std::to_string(report.skipped) + " skipped" : "")
+                  << "\n";
     }
   });
 }

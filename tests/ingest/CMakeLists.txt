@@ -32,3 +32,10 @@ add_test(NAME ingest_cli_hardening
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_hardening.sh $<TARGET_FILE:d3p>
                  $<TARGET_FILE:ingest_write_teleop> ${CMAKE_BINARY_DIR}/ingest-cli-hardening)
 set_tests_properties(ingest_cli_hardening PROPERTIES LABELS ingest TIMEOUT 300)
+# d3p ingest --update (issue 19): incremental = one-shot, 20 random kill -9, a file-size limit,
+# two writers.
+add_test(NAME ingest_update
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/update_test.sh $<TARGET_FILE:d3p>
+                 $<TARGET_FILE:ingest_write_teleop> ${CMAKE_BINARY_DIR}/ingest-update
+                 ${CMAKE_BINARY_DIR}/hdf5-plugins)
+set_tests_properties(ingest_update PROPERTIES LABELS ingest TIMEOUT 600)
