@@ -6,7 +6,11 @@ runs `d3p ingest` on it under /usr/bin/time and prints the peak RSS.
 Default: raw 640x480 rgb8 frames at 30 Hz on one camera.  --jpeg: two cameras of 640x480 JPEG
 frames at 30 Hz (python3-opencv encodes 64 distinct noisy frames per camera, reused in turn),
 the shape of `d3p bench ingest`.  Joints (JointState) at 100 Hz.  The recording is deleted
-afterwards; the dataset is kept in WORKDIR and its size printed."""
+afterwards; the dataset is kept in WORKDIR and its size printed.
+
+--baseline: also ingest the same recording with D3P_INGEST_WHOLE_EPISODES=1 (each episode read
+whole, then written, as before the streaming writer) into big-whole.h5, and compare the two
+datasets' stored chunks and rows (h5py)."""
 import os
 import struct
 import subprocess
@@ -103,15 +107,43 @@ with open(path, "wb") as f:
     f.write(b"\x89MCAP0\r\n")
 print("recording: %s, %.2f GB, %d ticks of %s at 30 Hz, ingest --rate %s" %
       (path, os.path.getsize(path) / 2**30, ticks, "2 JPEG cameras" if jpeg else "1 rgb8 camera", rate))
-out_h5 = os.path.join(work, "big.h5")
-try:
+baseline = "--baseline" in sys.argv
+
+
+def ingest(out_h5, env_extra):
+    env = dict(os.environ, **env_extra)
     out = subprocess.run(["/usr/bin/time", "-f", "peak RSS %M KB, %e s", d3p, "ingest", path, "-o",
                           out_h5] + ingest_cams + ["--joints", "/joint_states", "--rate", rate],
-                         capture_output=True, text=True)
+                         capture_output=True, text=True, env=env)
+    print(out.stdout.strip())
+    print(out.stderr.strip())
+    if out.returncode == 0:
+        print("dataset: %.0f MB" % (os.path.getsize(out_h5) / 2**20))
+    return out.returncode
+
+
+out_h5 = os.path.join(work, "big.h5")
+whole_h5 = os.path.join(work, "big-whole.h5")
+try:
+    print("== streamed (d3p ingest)")
+    rc = ingest(out_h5, {})
+    if baseline and rc == 0:
+        print("== baseline: whole episodes (D3P_INGEST_WHOLE_EPISODES=1)")
+        rc = ingest(whole_h5, {"D3P_INGEST_WHOLE_EPISODES": "1"})
 finally:
     os.remove(path)
-print(out.stdout.strip())
-print(out.stderr.strip())
-if out.returncode == 0:
-    print("dataset: %.0f MB" % (os.path.getsize(out_h5) / 2**20))
-sys.exit(out.returncode)
+if baseline and rc == 0:
+    import h5py
+    import numpy as np
+    with h5py.File(out_h5, "r") as a, h5py.File(whole_h5, "r") as b:
+        for name in ("frames/qpos", "frames/action", "frames/timestamp_ns", "episodes/length",
+                     "index/windows"):
+            assert np.array_equal(a[name][()], b[name][()]), name
+        for cam in a["frames/images"]:
+            da, db = a["frames/images/" + cam], b["frames/images/" + cam]
+            assert da.shape == db.shape, cam
+            for i in range(da.shape[0]):
+                assert da.id.read_direct_chunk((i, 0, 0, 0))[1] == \
+                    db.id.read_direct_chunk((i, 0, 0, 0))[1], (cam, i)
+    print("the two datasets store the same chunks and rows")
+sys.exit(rc)

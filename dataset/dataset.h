@@ -99,6 +99,23 @@ class Writer {
   // The same, moving the zstd_frames out of `episode` instead of copying them (the rest of
   // `episode` is left as it was).
   void Add(Episode&& episode);
+
+  // Streaming (docs/dataset.md, "Streaming episodes"): one episode whose images go to the file
+  // frame by frame as they are decoded, so memory holds the frames in flight, not the episode.
+  // `episode` carries everything but the images (num_frames, qpos, action, timestamps, source,
+  // success) and each camera's name, height and width with `pixels` and `zstd_frames` empty;
+  // it is checked as Add checks. Throws std::logic_error if an episode is already begun.
+  void BeginEpisode(const Episode& episode);
+  // Frame `frame` (0-based in the begun episode) of camera `camera`: a zstd frame of H*W*3
+  // bytes as CompressFrame makes it, stored as given. Any order; each (camera, frame) once.
+  // Throws std::invalid_argument on a bad index, a repeat or a wrong frame; the episode stays
+  // begun (AbortEpisode drops it).
+  void AddFrame(int camera, int64_t frame, const std::vector<uint8_t>& zstd);
+  // Every frame of every camera given: the episode is added as Add would have added it (the
+  // same stored chunks and rows). Throws std::invalid_argument naming the first missing frame.
+  void EndEpisode();
+  // Drops the begun episode (no-op without one): the file is as it was before BeginEpisode.
+  void AbortEpisode();
   // Replaces the provenance JSON written at Finish() (e.g. once every input is hashed).
   void set_provenance_json(const std::string& json);
   // Splits to write at Finish() (name -> episode ids of this file); checked there: names valid,

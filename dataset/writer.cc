@@ -220,7 +220,7 @@ void WriterCore::CreateLayout() {
   }
 }
 
-void WriterCore::CheckEpisode(const Episode& e) const {
+void WriterCore::CheckEpisode(const Episode& e, bool streamed) const {
   std::string where = path_ + ": episode " + std::to_string(episodes_.size()) +
                       (e.source.empty() ? "" : " (" + e.source + ")");
   if (e.num_frames < 1) throw std::invalid_argument(where + ": has no frames");
@@ -252,6 +252,12 @@ void WriterCore::CheckEpisode(const Episode& e) const {
   check_finite(e.action, e.action_dim, "action");
   for (const CameraFrames& cam : e.cameras) {
     size_t want = size_t(t) * cam.height * cam.width * 3;
+    if (streamed) {
+      if (!cam.pixels.empty() || !cam.zstd_frames.empty())
+        throw std::invalid_argument(where + ": camera " + cam.name + " of a streamed episode " +
+                                    "has images; they come one by one through AddFrame");
+      continue;
+    }
     if (!cam.zstd_frames.empty()) {
       if (!cam.pixels.empty())
         throw std::invalid_argument(where + ": camera " + cam.name +
@@ -330,15 +336,36 @@ void WriterCore::ExtendAndWrite(const std::string& name, const void* data, hid_t
     Fail(partial_, name, "write failed" + DriverWhy());
 }
 
+void WriterCore::ExtendImages(int64_t frames) {
+  Lock lock;
+  for (const CameraInfo& cam : cameras_) {
+    std::string name = kImages + cam.name;
+    Handle d = OpenDataset(file_, name);
+    hsize_t dims[4] = {hsize_t(frames), hsize_t(cam.height), hsize_t(cam.width), 3};
+    if (H5Dset_extent(d, dims) < 0) Fail(partial_, name, "cannot extend" + DriverWhy());
+  }
+}
+
+void WriterCore::AddRows(const std::vector<float>& qpos, const std::vector<float>& action,
+                         const std::vector<int64_t>& timestamp_ns, int64_t t,
+                         const std::string& source, int8_t success) {
+  ExtendAndWrite(kQpos, qpos.data(), H5T_NATIVE_FLOAT, t, qpos_dim_);
+  ExtendAndWrite(kAction, action.data(), H5T_NATIVE_FLOAT, t, action_dim_);
+  ExtendAndWrite(kTimestamps, timestamp_ns.data(), H5T_NATIVE_INT64, t, 1);
+  all_qpos_.insert(all_qpos_.end(), qpos.begin(), qpos.end());
+  all_action_.insert(all_action_.end(), action.begin(), action.end());
+  episodes_.push_back({num_frames_, t, source, success});
+  num_frames_ += t;
+}
+
 void WriterCore::AddCompressed(const CompressedEpisode& e) {
+  if (streaming_) throw std::logic_error(path_ + ": Writer::Add while an episode is streamed");
   Lock lock;
   const int64_t t = e.num_frames;
+  ExtendImages(num_frames_ + t);
   for (size_t c = 0; c < cameras_.size(); ++c) {
     std::string name = kImages + cameras_[c].name;
     Handle d = OpenDataset(file_, name);
-    hsize_t dims[4] = {hsize_t(num_frames_ + t), hsize_t(cameras_[c].height),
-                       hsize_t(cameras_[c].width), 3};
-    if (H5Dset_extent(d, dims) < 0) Fail(partial_, name, "cannot extend" + DriverWhy());
     for (int64_t i = 0; i < t; ++i) {
       hsize_t offset[4] = {hsize_t(num_frames_ + i), 0, 0, 0};
       const std::vector<uint8_t>& chunk = e.chunks[c][i];
@@ -347,17 +374,92 @@ void WriterCore::AddCompressed(const CompressedEpisode& e) {
                                  DriverWhy());
     }
   }
-  ExtendAndWrite(kQpos, e.qpos.data(), H5T_NATIVE_FLOAT, t, qpos_dim_);
-  ExtendAndWrite(kAction, e.action.data(), H5T_NATIVE_FLOAT, t, action_dim_);
-  ExtendAndWrite(kTimestamps, e.timestamp_ns.data(), H5T_NATIVE_INT64, t, 1);
-  all_qpos_.insert(all_qpos_.end(), e.qpos.begin(), e.qpos.end());
-  all_action_.insert(all_action_.end(), e.action.begin(), e.action.end());
-  episodes_.push_back({num_frames_, t, e.source, e.success});
-  num_frames_ += t;
+  AddRows(e.qpos, e.action, e.timestamp_ns, t, e.source, e.success);
+}
+
+void WriterCore::BeginStream(const Episode& e) {
+  if (streaming_)
+    throw std::logic_error(path_ + ": BeginEpisode while episode " +
+                           std::to_string(episodes_.size()) + " is still streamed");
+  CheckEpisode(e, /*streamed=*/true);
+  std::vector<CameraInfo> cams;
+  for (const CameraFrames& c : e.cameras) cams.push_back({c.name, c.height, c.width});
+  SetLayout(cams, e.qpos_dim, e.action_dim, path_ + ": episode " + std::to_string(num_episodes()));
+  // The same extent Add sets before its chunks: the frames then land where Add puts them.
+  ExtendImages(num_frames_ + e.num_frames);
+  stream_ = Episode();
+  stream_.num_frames = e.num_frames;
+  stream_.qpos_dim = e.qpos_dim;
+  stream_.action_dim = e.action_dim;
+  stream_.qpos = e.qpos;
+  stream_.action = e.action;
+  stream_.timestamp_ns = e.timestamp_ns;
+  stream_.source = e.source;
+  stream_.success = e.success;
+  stream_got_.assign(cameras_.size(), std::vector<bool>(size_t(e.num_frames), false));
+  streaming_ = true;
+}
+
+void WriterCore::AddStreamFrame(int camera, int64_t frame, const std::vector<uint8_t>& zstd) {
+  if (!streaming_) throw std::logic_error(path_ + ": AddFrame without BeginEpisode");
+  const std::string where = path_ + ": episode " + std::to_string(episodes_.size()) +
+                            (stream_.source.empty() ? "" : " (" + stream_.source + ")");
+  if (camera < 0 || camera >= static_cast<int>(cameras_.size()))
+    throw std::invalid_argument(where + ": camera " + std::to_string(camera) + " of " +
+                                std::to_string(cameras_.size()));
+  const CameraInfo& cam = cameras_[camera];
+  if (frame < 0 || frame >= stream_.num_frames)
+    throw std::invalid_argument(where + ": camera " + cam.name + " frame " +
+                                std::to_string(frame) + " is outside 0.." +
+                                std::to_string(stream_.num_frames - 1));
+  if (stream_got_[camera][frame])
+    throw std::invalid_argument(where + ": camera " + cam.name + " frame " +
+                                std::to_string(frame) + " given twice");
+  const unsigned long long frame_bytes = 1ull * cam.height * cam.width * 3;
+  if (ZSTD_getFrameContentSize(zstd.data(), zstd.size()) != frame_bytes)
+    throw std::invalid_argument(where + ": camera " + cam.name + " compressed frame " +
+                                std::to_string(frame) + " is not a zstd frame of H*W*3 = " +
+                                std::to_string(frame_bytes) + " bytes");
+  Lock lock;
+  std::string name = kImages + cam.name;
+  Handle d = OpenDataset(file_, name);
+  hsize_t offset[4] = {hsize_t(num_frames_ + frame), 0, 0, 0};
+  if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, zstd.size(), zstd.data()) < 0)
+    Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + frame) +
+                             DriverWhy());
+  stream_got_[camera][frame] = true;
+}
+
+void WriterCore::EndStream() {
+  if (!streaming_) throw std::logic_error(path_ + ": EndEpisode without BeginEpisode");
+  for (size_t c = 0; c < cameras_.size(); ++c)
+    for (int64_t i = 0; i < stream_.num_frames; ++i)
+      if (!stream_got_[c][i])
+        throw std::invalid_argument(path_ + ": episode " + std::to_string(episodes_.size()) +
+                                    (stream_.source.empty() ? "" : " (" + stream_.source + ")") +
+                                    ": camera " + cameras_[c].name + " frame " +
+                                    std::to_string(i) + " was never given");
+  AddRows(stream_.qpos, stream_.action, stream_.timestamp_ns, stream_.num_frames,
+          stream_.source, stream_.success);
+  streaming_ = false;
+  stream_ = Episode();
+  stream_got_.clear();
+}
+
+void WriterCore::AbortStream() {
+  if (!streaming_) return;
+  streaming_ = false;
+  stream_ = Episode();
+  stream_got_.clear();
+  // Shrinking drops the chunks past the extent: nothing of the episode stays referenced.
+  ExtendImages(num_frames_);
 }
 
 void WriterCore::Finish() {
   if (finished_) throw std::logic_error("Writer::Finish called twice");
+  if (streaming_)
+    throw std::logic_error(path_ + ": Finish while episode " + std::to_string(episodes_.size()) +
+                           " is still streamed (EndEpisode or AbortEpisode first)");
   if (episodes_.empty()) throw std::invalid_argument(path_ + ": no episodes to write");
   Write();
   if (!in_place_) base::CommitPartial(path_);
@@ -517,6 +619,16 @@ void Writer::Add(const Episode& episode) {
 }
 
 void Writer::Add(Episode&& episode) { AddEpisode(*impl_->core, episode, &episode); }
+
+void Writer::BeginEpisode(const Episode& episode) { impl_->core->BeginStream(episode); }
+
+void Writer::AddFrame(int camera, int64_t frame, const std::vector<uint8_t>& zstd) {
+  impl_->core->AddStreamFrame(camera, frame, zstd);
+}
+
+void Writer::EndEpisode() { impl_->core->EndStream(); }
+
+void Writer::AbortEpisode() { impl_->core->AbortStream(); }
 
 void Writer::set_provenance_json(const std::string& json) {
   impl_->core->set_provenance_json(json);

@@ -45,13 +45,23 @@ class WriterCore {
   int64_t num_episodes() const { return static_cast<int64_t>(episodes_.size()); }
 
   // Checks `e` against the file; throws std::invalid_argument naming the episode and field.
-  void CheckEpisode(const Episode& e) const;
+  // `streamed`: the cameras carry no images (they come by AddStreamFrame).
+  void CheckEpisode(const Episode& e, bool streamed = false) const;
   // Compresses the frames of one camera of `e` on `threads` threads.
   std::vector<std::vector<uint8_t>> CompressCamera(const CameraFrames& cam, int64_t frames) const;
   // Sets the camera layout (names and sizes) if this is the first episode; else checks it.
   void SetLayout(const std::vector<CameraInfo>& cameras, int qpos_dim, int action_dim,
                  const std::string& where);
   void AddCompressed(const CompressedEpisode& e);
+  // Streaming (Writer::BeginEpisode): the images of an episode of `e.num_frames` frames are
+  // written by AddStreamFrame into the extended image datasets as they come; EndStream writes
+  // the rows of `e` (kept from Begin) and makes the episode the file's; AbortStream shrinks the
+  // image datasets back, so the file is as before Begin.
+  void BeginStream(const Episode& e);
+  void AddStreamFrame(int camera, int64_t frame, const std::vector<uint8_t>& zstd);
+  void EndStream();
+  void AbortStream();
+  bool streaming() const { return streaming_; }
   void Finish();
 
   const std::string& path() const { return path_; }
@@ -60,6 +70,13 @@ class WriterCore {
 
  private:
   void CreateLayout();
+  // Appends the rows of `e` (qpos, action, timestamps) and its episode row; the images of its
+  // `t` frames are in the image datasets already.
+  void AddRows(const std::vector<float>& qpos, const std::vector<float>& action,
+               const std::vector<int64_t>& timestamp_ns, int64_t t, const std::string& source,
+               int8_t success);
+  // Sets every image dataset's frame count to `frames`.
+  void ExtendImages(int64_t frames);
   // Finish's HDF5 part: the episode table, window index, stats, splits and meta; flushes and
   // closes the partial.
   void Write();
@@ -79,6 +96,9 @@ class WriterCore {
   int action_dim_ = 0;
   int64_t num_frames_ = 0;
   std::vector<EpisodeInfo> episodes_;
+  bool streaming_ = false;
+  Episode stream_;                           // the begun episode, without images
+  std::vector<std::vector<bool>> stream_got_;  // [camera][frame]: given
   std::vector<float> all_qpos_;    // kept for the stats at Finish()
   std::vector<float> all_action_;
   std::string created_by_;

@@ -11,6 +11,8 @@
 #include <chrono>
 #include <cerrno>
 #include <condition_variable>
+#include <deque>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <future>
@@ -220,6 +222,84 @@ struct Done {
   EpisodeReport report;
   std::vector<Issue> issues;
   std::string error;
+};
+
+// Thrown into a streaming reader whose episode the driver gave up (a refused episode, an error,
+// a stop): ends its read.
+struct Cancelled {};
+
+// The bounded queue from a streaming reader (a worker) to the writer (the driver's thread): the
+// episode's metadata, then its frames. A worker reading ahead of the writer blocks once
+// `kStreamQueueBytes` of frames wait, so memory is a few frames per job whatever the episode's
+// length (Writer::AddFrame puts each frame in the file as it comes).
+constexpr size_t kStreamQueueBytes = size_t(16) << 20;
+
+class Stream : public internal::FrameSink {
+ public:
+  struct Item {
+    bool begin = false;
+    dataset::Episode meta;  // begin
+    int camera = 0;
+    std::vector<int64_t> frames;
+    std::vector<uint8_t> zstd;
+  };
+
+  void Begin(dataset::Episode meta) override {
+    Item it;
+    it.begin = true;
+    it.meta = std::move(meta);
+    Push(std::move(it));
+  }
+  void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> zstd) override {
+    Item it;
+    it.camera = camera;
+    it.frames = std::move(frames);
+    it.zstd = std::move(zstd);
+    Push(std::move(it));
+  }
+  // The reader returned or threw: no more items.
+  void Close() {
+    std::lock_guard<std::mutex> lock(mu_);
+    closed_ = true;
+    cv_.notify_all();
+  }
+  // The writer gives the episode up: the reader's next Begin or Frame throws Cancelled.
+  void Cancel() {
+    std::lock_guard<std::mutex> lock(mu_);
+    cancelled_ = true;
+    queue_.clear();
+    bytes_ = 0;
+    cv_.notify_all();
+  }
+  // The next item: true; false when the stream is closed and drained; waits at most `wait`
+  // and then returns false with *timed_out set.
+  bool Pop(Item* out, std::chrono::milliseconds wait, bool* timed_out) {
+    std::unique_lock<std::mutex> lock(mu_);
+    *timed_out = !cv_.wait_for(lock, wait, [&] { return !queue_.empty() || closed_; });
+    if (queue_.empty()) return false;
+    *out = std::move(queue_.front());
+    queue_.pop_front();
+    bytes_ -= out->zstd.size();
+    cv_.notify_all();
+    return true;
+  }
+
+ private:
+  void Push(Item it) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return cancelled_ || queue_.empty() || bytes_ < kStreamQueueBytes; });
+    if (cancelled_) throw Cancelled{};
+    bytes_ += it.zstd.size();
+    queue_.push_back(std::move(it));
+    cv_.notify_all();
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Item> queue_;
+  size_t bytes_ = 0;
+  bool closed_ = false;
+  bool cancelled_ = false;
 };
 
 }  // namespace
@@ -432,6 +512,12 @@ IngestReport Ingest(const IngestOptions& o) {
   std::condition_variable cv;
   size_t next = 0, written = 0;
   bool stop = false;
+  // Streaming sources (recordings) hand their frames over as they decode them (Stream): the
+  // writer puts each in the file at once, so an episode is never held whole.
+  // D3P_INGEST_WHOLE_EPISODES=1 reads every episode whole, as before streaming: the baseline
+  // of bench/ingest_memory.py (the files are the same; tests/ingest checks it).
+  const bool whole_episodes = std::getenv("D3P_INGEST_WHOLE_EPISODES") != nullptr;
+  std::vector<std::shared_ptr<Stream>> streams(n);
   auto worker = [&] {
     for (;;) {
       size_t i;
@@ -444,17 +530,34 @@ IngestReport Ingest(const IngestOptions& o) {
       Done d;
       d.report.input = work[i].ref.input;
       d.report.source = work[i].ref.label;
+      std::shared_ptr<Stream> st;
+      if (work[i].source->streams() && !whole_episodes) {
+        st = std::make_shared<Stream>();
+        std::lock_guard<std::mutex> lock(mu);
+        streams[i] = st;
+        if (stop) st->Cancel();  // the driver is leaving: it cancelled the streams it saw
+        cv.notify_all();
+      }
       try {
-        d.episode = work[i].source->Read(work[i].ref, &d.report, &d.issues);
-        if (d.episode.source.empty()) d.episode.source = work[i].ref.label;
-        d.report.frames = d.episode.num_frames;
+        if (st) {
+          work[i].source->ReadStream(work[i].ref, &d.report, &d.issues, st.get());
+        } else {
+          d.episode = work[i].source->Read(work[i].ref, &d.report, &d.issues);
+          if (d.episode.source.empty()) d.episode.source = work[i].ref.label;
+          d.report.frames = d.episode.num_frames;
+        }
         d.ok = true;
+      } catch (const Cancelled&) {
+        d.error = "cancelled";  // the writer's reason is the episode's error
       } catch (const std::exception& e) {
         d.error = e.what();
       }
-      std::lock_guard<std::mutex> lock(mu);
-      done[i] = std::move(d);
-      cv.notify_all();
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        done[i] = std::move(d);
+        cv.notify_all();
+      }
+      if (st) st->Close();
     }
   };
   std::vector<std::thread> pool;
@@ -464,26 +567,87 @@ IngestReport Ingest(const IngestOptions& o) {
   try {
     for (size_t i = 0; i < n; ++i) {
       Done d;
+      std::shared_ptr<Stream> st;
       {
         std::unique_lock<std::mutex> lock(mu);
         // A worker that saw the stop flag takes no more work: do not wait for it.
-        cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return done[i].has_value(); });
-        while (!done[i].has_value()) {
+        auto ready = [&] { return done[i].has_value() || streams[i] != nullptr; };
+        while (!cv.wait_for(lock, std::chrono::milliseconds(100), ready)) {
           if (StopRequested(o)) {
             lock.unlock();
             ThrowStopped(o, committed);
           }
-          cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return done[i].has_value(); });
+        }
+        st = streams[i];
+      }
+      // A streamed episode: its frames go to the file as the worker decodes them.
+      bool begun = false;
+      int64_t streamed_frames = 0;
+      std::string refused;  // why the writer refused the stream
+      if (st) {
+        Stream::Item item;
+        bool timed_out = false;
+        for (;;) {
+          if (!st->Pop(&item, std::chrono::milliseconds(100), &timed_out)) {
+            if (!timed_out) break;  // closed and drained
+            if (StopRequested(o)) {
+              st->Cancel();
+              ThrowStopped(o, committed);
+            }
+            continue;
+          }
+          try {
+            if (item.begin) {
+              open_writer();
+              if (item.meta.source.empty()) item.meta.source = work[i].ref.label;
+              streamed_frames = item.meta.num_frames;
+              writer->BeginEpisode(item.meta);
+              begun = true;
+            } else {
+              for (int64_t f : item.frames) writer->AddFrame(item.camera, f, item.zstd);
+            }
+          } catch (const std::invalid_argument& e) {
+            refused = e.what();
+            st->Cancel();
+            if (begun) writer->AbortEpisode();
+            begun = false;
+          }
+        }
+      }
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        while (!cv.wait_for(lock, std::chrono::milliseconds(100),
+                            [&] { return done[i].has_value(); })) {
+          if (StopRequested(o)) {
+            lock.unlock();
+            ThrowStopped(o, committed);
+          }
         }
         d = std::move(*done[i]);
         done[i].reset();
+        streams[i].reset();
         written = i + 1;
         cv.notify_all();
       }
       if (StopRequested(o)) ThrowStopped(o, committed);  // the episode may be cut short by it
       report.issues.insert(report.issues.end(), d.issues.begin(), d.issues.end());
-      bool ok = d.ok;
-      if (ok) {
+      bool ok = d.ok && refused.empty();
+      if (!refused.empty()) d.error = refused;
+      if (st && ok && !begun) {
+        ok = false;
+        d.error = work[i].ref.label + ": the reader gave no episode";
+      }
+      if (st) {
+        d.episode.num_frames = streamed_frames;
+        d.report.frames = streamed_frames;
+        try {
+          if (ok) writer->EndEpisode();
+        } catch (const std::invalid_argument& e) {
+          ok = false;
+          d.error = e.what();
+        }
+        if (!ok && begun) writer->AbortEpisode();
+      } else if (ok) {
         try {
           open_writer();
           writer->Add(std::move(d.episode));  // takes its compressed frames, keeps the rest
@@ -527,6 +691,8 @@ IngestReport Ingest(const IngestOptions& o) {
     {
       std::lock_guard<std::mutex> lock(mu);
       stop = true;
+      for (const auto& st : streams)
+        if (st) st->Cancel();  // a worker blocked on a full queue
       cv.notify_all();
     }
     for (auto& t : pool) t.join();

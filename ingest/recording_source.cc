@@ -91,6 +91,15 @@ class RecordingSource : public Source {
 
   dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report,
                         std::vector<Issue>* issues) override {
+    CollectSink sink;
+    ReadStream(ref, report, issues, &sink);
+    return std::move(sink.episode);
+  }
+
+  bool streams() const override { return true; }
+
+  void ReadStream(const EpisodeRef& ref, EpisodeReport* report, std::vector<Issue>* issues,
+                  FrameSink* sink) override {
     joint_names();
     std::unique_ptr<Recording> rec = open_();
     const size_t ncam = m_.cameras.size();
@@ -264,14 +273,32 @@ class RecordingSource : public Source {
     std::vector<std::map<int64_t, std::vector<int64_t>>> needed(ncam);  // ordinal -> ticks
     for (size_t c = 0; c < ncam; ++c)
       for (int64_t k = 0; k < T; ++k) needed[c][cam_ordinal[c][sync.index[c][k]]].push_back(k);
-    // Each frame is compressed as soon as it is decoded (the writer stores exactly these
-    // bytes), so a long recording never holds its raw pixels: memory is the compressed episode.
+    // Each frame is compressed as soon as it is decoded and goes to the sink (the writer stores
+    // exactly these bytes), so a long recording holds neither its raw pixels nor its compressed
+    // episode. The episode goes to the sink once every camera's size is known: at once with
+    // --image-size, else at each camera's first decoded frame (the frames decoded before that,
+    // usually a handful, wait here).
     ep.cameras.resize(ncam);
     for (size_t c = 0; c < ncam; ++c) {
       ep.cameras[c].name = m_.cameras[c].first;
-      ep.cameras[c].zstd_frames.resize(static_cast<size_t>(T));
       if (o_.image_size > 0) ep.cameras[c].height = ep.cameras[c].width = o_.image_size;
     }
+    struct Pending {
+      int camera;
+      std::vector<int64_t> frames;
+      std::vector<uint8_t> zstd;
+    };
+    std::vector<Pending> pending;
+    bool begun = false;
+    auto begin_if_sized = [&] {
+      for (const dataset::CameraFrames& cf : ep.cameras)
+        if (cf.height == 0) return;
+      sink->Begin(ep);
+      begun = true;
+      for (Pending& p : pending) sink->Frame(p.camera, std::move(p.frames), std::move(p.zstd));
+      pending.clear();
+    };
+    begin_if_sized();
     if (ncam > 0) {
       std::fill(cam_count.begin(), cam_count.end(), 0);
       rec->Read([&](int t) { int r = role_of(t); return r >= 0 && r < kJoints; },
@@ -307,17 +334,21 @@ class RecordingSource : public Source {
                   }
                   std::vector<uint8_t> z = dataset::CompressFrame(
                       img.pixels.data(), img.pixels.size(), o_.writer.zstd_level);
-                  for (size_t j = 0; j + 1 < it->second.size(); ++j)
-                    cf.zstd_frames[it->second[j]] = z;
-                  cf.zstd_frames[it->second.back()] = std::move(z);
+                  std::vector<int64_t> frames = std::move(it->second);
                   needed[c].erase(it);
+                  if (begun) {
+                    sink->Frame(c, std::move(frames), std::move(z));
+                  } else {
+                    pending.push_back({c, std::move(frames), std::move(z)});
+                    begin_if_sized();
+                  }
                 });
       for (size_t c = 0; c < ncam; ++c)
         if (!needed[c].empty())
           throw std::runtime_error(path_ + ": " + m_.cameras[c].second +
                                    ": the second read found fewer messages than the first");
     }
-    return ep;
+    if (!begun) throw std::runtime_error(path_ + ": a camera gave no frame the ticks use");
   }
 
  private:

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,36 @@ struct EpisodeRef {
   std::vector<std::string> splits;  // splits the source puts it in (robomimic mask/ filter keys)
 };
 
+// Where a streaming Source puts one episode: the driver's bounded queue to the writer
+// (Writer::BeginEpisode / AddFrame), or CollectSink for a whole Episode.
+class FrameSink {
+ public:
+  virtual ~FrameSink() = default;
+  // The episode without images (each camera's name, height and width set, pixels and
+  // zstd_frames empty): once, before the first Frame.
+  virtual void Begin(dataset::Episode meta) = 0;
+  // One camera frame, zstd-compressed (dataset::CompressFrame), stored at each of `frames`
+  // (the ticks that use this message). May block while the queue is full, and throw when the
+  // driver gave the episode up.
+  virtual void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> zstd) = 0;
+};
+
+// A FrameSink that assembles the whole Episode (its cameras' zstd_frames).
+class CollectSink : public FrameSink {
+ public:
+  void Begin(dataset::Episode meta) override {
+    episode = std::move(meta);
+    for (dataset::CameraFrames& c : episode.cameras)
+      c.zstd_frames.resize(static_cast<size_t>(episode.num_frames));
+  }
+  void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> zstd) override {
+    std::vector<std::vector<uint8_t>>& out = episode.cameras[camera].zstd_frames;
+    for (size_t j = 0; j + 1 < frames.size(); ++j) out[frames[j]] = zstd;
+    if (!frames.empty()) out[frames.back()] = std::move(zstd);
+  }
+  dataset::Episode episode;
+};
+
 class Source {
  public:
   virtual ~Source() = default;
@@ -33,6 +64,15 @@ class Source {
   // the stream and the problem (the driver skips it, or fails under --strict).
   virtual dataset::Episode Read(const EpisodeRef& ref, EpisodeReport* report,
                                 std::vector<Issue>* issues) = 0;
+  // Sources that can stream (recordings) return true and implement ReadStream: the same
+  // episode as Read, its frames given to `sink` as they are decoded, so that memory holds a
+  // few frames instead of the episode (the driver writes them through Writer::AddFrame).
+  virtual bool streams() const { return false; }
+  virtual void ReadStream(const EpisodeRef& ref, EpisodeReport* report,
+                          std::vector<Issue>* issues, FrameSink* sink) {
+    (void)ref, (void)report, (void)issues, (void)sink;
+    throw std::logic_error("this source does not stream");
+  }
   // Control rate of the episodes, Hz; 0 = the options' rate_hz (recordings resample onto it).
   virtual double fps() const { return 0; }
   // Names of the qpos dimensions, if the format knows them (else empty).

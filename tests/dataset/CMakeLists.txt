@@ -1,5 +1,5 @@
 d3p_test(dataset
-  SOURCES writer_test.cc append_test.cc reader_test.cc reader_cache_test.cc stats_test.cc splits_test.cc validate_test.cc
+  SOURCES writer_test.cc append_test.cc stream_test.cc reader_test.cc reader_cache_test.cc stats_test.cc splits_test.cc validate_test.cc
           merge_test.cc hdf5_test.cc hardening_test.cc
   DEPS d3p::dataset HDF5::HDF5)
 # Hostile invocations of the dataset commands (issue 21): output = input by identity, FIFO and

@@ -96,6 +96,96 @@ TEST(ConvertRecording, GivesTheEpisodeIngestWrites) {
   fs::remove_all(dir);
 }
 
+// Two rgb8 cameras of their own sizes: /left 16x12 at 20 Hz from t0, /right 10x8 from
+// t0 + 0.3 s at 12.5 Hz (its first frame comes after several of /left), joints at 100 Hz, 3 s.
+void WriteTwoCameras(const std::string& path) {
+  McapWriter w(path, false, "test");
+  const uint16_t left = w.Channel("/left", "sensor_msgs/msg/Image", "");
+  const uint16_t right = w.Channel("/right", "sensor_msgs/msg/Image", "");
+  const uint16_t js = w.Channel("/joint_states", "sensor_msgs/msg/JointState", "");
+  auto image = [&](uint16_t ch, int64_t t, int h, int wd, int salt) {
+    Cdr c;
+    c.Header(t);
+    c.U32(uint32_t(h));
+    c.U32(uint32_t(wd));
+    c.Str("rgb8");
+    c.U8(0);
+    c.U32(uint32_t(wd * 3));
+    c.U32(uint32_t(h * wd * 3));
+    for (int p = 0; p < h * wd * 3; ++p) c.U8(uint8_t(p * 5 + salt * 11));
+    w.Write(ch, t, t, c.b.data(), c.b.size());
+  };
+  for (int k = 0; k < 300; ++k) {
+    const int64_t t = testing::kTeleopT0 + k * 10000000LL;
+    if (k % 5 == 0) image(left, t, 12, 16, k);
+    if (k >= 30 && (k - 30) % 8 == 0) image(right, t, 8, 10, k + 1);
+    const std::vector<uint8_t> m =
+        testing::JointState(t, {"j0", "j1"}, {std::sin(k * 0.05), 0.5});
+    w.Write(js, t, t, m.data(), m.size());
+  }
+  w.Close();
+}
+
+// Ingest streams a recording's frames into the file as it decodes them; the file must be the
+// one the whole-episode writer (ConvertRecording + Writer::Add, what d3p record does) gives:
+// the same stored chunks, rows and tables. At 30 Hz both cameras repeat frames over ticks, and
+// /right's size is known only after several /left frames.
+TEST(ConvertRecording, StreamedIngestStoresWhatTheWholeEpisodeWriterStores) {
+  const fs::path dir = TempDir("streamed");
+  const std::string rec = (dir / "two.mcap").string();
+  WriteTwoCameras(rec);
+  IngestOptions o;
+  o.mapping.cameras = {{"left", "/left"}, {"right", "/right"}};
+  o.mapping.joints = "/joint_states";
+  o.rate_hz = 30;
+  o.image_size = 0;  // each camera's own size
+  o.writer.threads = 1;
+  o.inputs = {rec};
+  o.output = (dir / "streamed.h5").string();
+  IngestReport report = Ingest(o);
+  ASSERT_EQ(report.episodes.size(), 1u);
+
+  RecordingEpisode whole = ConvertRecording(rec, o);
+  const std::string ref = (dir / "whole.h5").string();
+  {
+    dataset::WriterOptions wo = o.writer;
+    wo.fps = o.rate_hz;
+    wo.joint_names = whole.joint_names;
+    dataset::Writer w = dataset::Writer::Create(ref, wo);
+    w.Add(whole.episode);
+    w.Finish();
+  }
+  dataset::Reader a(ref), b(o.output);
+  ASSERT_EQ(a.info().num_frames, b.info().num_frames);
+  EXPECT_EQ(report.episodes[0].frames, a.info().num_frames);
+  EXPECT_GT(a.info().num_frames, 60);
+  ASSERT_EQ(b.info().cameras.size(), 2u);
+  EXPECT_EQ(b.info().cameras[1].height, 8);
+  EXPECT_EQ(b.info().cameras[1].width, 10);
+  EXPECT_EQ(a.info().num_windows, b.info().num_windows);
+  EXPECT_EQ(a.info().episodes[0].source, b.info().episodes[0].source);
+  EXPECT_EQ(a.qpos(), b.qpos());
+  EXPECT_EQ(a.action(), b.action());
+  EXPECT_EQ(a.timestamps(), b.timestamps());
+  EXPECT_EQ(a.info().qpos_stats.mean, b.info().qpos_stats.mean);
+  std::vector<uint8_t> ca, cb;
+  int repeats = 0;
+  for (int c = 0; c < 2; ++c)
+    for (int64_t g = 0; g < a.info().num_frames; ++g) {
+      a.ReadRawChunk(c, g, &ca);
+      b.ReadRawChunk(c, g, &cb);
+      ASSERT_EQ(ca, cb) << "camera " << c << " frame " << g;
+      std::vector<uint8_t> prev;
+      if (g > 0) {
+        b.ReadRawChunk(c, g - 1, &prev);
+        repeats += prev == cb;
+      }
+    }
+  EXPECT_GT(repeats, 0);  // ticks that share a camera message each store it
+  EXPECT_TRUE(dataset::Validate(o.output).empty());
+  fs::remove_all(dir);
+}
+
 TEST(ConvertRecording, RefusesWhatIngestRefuses) {
   const fs::path dir = TempDir("convert_refuses");
   const std::string rec = (dir / "teleop.mcap").string();
