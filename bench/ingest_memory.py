@@ -146,4 +146,6 @@ if baseline and rc == 0:
                 assert da.id.read_direct_chunk((i, 0, 0, 0))[1] == \
                     db.id.read_direct_chunk((i, 0, 0, 0))[1], (cam, i)
     print("the two datasets store the same chunks and rows")
+    same = subprocess.run(["cmp", "-s", out_h5, whole_h5]).returncode == 0
+    print("and are byte-identical" if same else "(their bytes differ: chunk addresses)")
 sys.exit(rc)

@@ -131,21 +131,24 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
     Reader reader(inputs[i]);
     const int dq = first.qpos_dim, da = first.action_dim;
     for (const EpisodeInfo& ep : infos[i].episodes) {
-      internal::CompressedEpisode ce;
-      ce.num_frames = ep.length;
-      ce.source = ep.source;
-      ce.success = ep.success;
-      ce.qpos.assign(reader.qpos().begin() + ep.start * dq,
-                     reader.qpos().begin() + (ep.start + ep.length) * dq);
-      ce.action.assign(reader.action().begin() + ep.start * da,
-                       reader.action().begin() + (ep.start + ep.length) * da);
-      ce.timestamp_ns.assign(reader.timestamps().begin() + ep.start,
-                             reader.timestamps().begin() + ep.start + ep.length);
-      ce.chunks.resize(cams.size());
-      for (size_t c = 0; c < cams.size(); ++c) {
-        ce.chunks[c].resize(ep.length);
-        for (int64_t t = 0; t < ep.length; ++t) {
-          std::vector<uint8_t>& chunk = ce.chunks[c][t];
+      // Streamed (Writer::BeginEpisode): one chunk in memory at a time, whatever the length.
+      Episode meta;
+      meta.num_frames = ep.length;
+      meta.qpos_dim = dq;
+      meta.action_dim = da;
+      meta.source = ep.source;
+      meta.success = ep.success;
+      meta.qpos.assign(reader.qpos().begin() + ep.start * dq,
+                       reader.qpos().begin() + (ep.start + ep.length) * dq);
+      meta.action.assign(reader.action().begin() + ep.start * da,
+                         reader.action().begin() + (ep.start + ep.length) * da);
+      meta.timestamp_ns.assign(reader.timestamps().begin() + ep.start,
+                               reader.timestamps().begin() + ep.start + ep.length);
+      for (const CameraInfo& c : cams) meta.cameras.push_back({c.name, c.height, c.width, {}, {}});
+      core.BeginStream(meta);
+      std::vector<uint8_t> chunk;
+      for (int64_t t = 0; t < ep.length; ++t) {  // frame-major, the order chunks are stored in
+        for (size_t c = 0; c < cams.size(); ++c) {
           bool raw_ok = true;
           try {
             reader.ReadRawChunk(static_cast<int>(c), ep.start + t, &chunk);
@@ -160,9 +163,10 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
                                      std::to_string(ep.start + t) +
                                      ": corrupt zstd chunk, not merged");
           }
+          core.AddStreamFrame(static_cast<int>(c), t, chunk);
         }
       }
-      core.AddCompressed(ce);
+      core.EndStream();
       done += ep.length;
       if (options.progress) options.progress(done, total);
     }

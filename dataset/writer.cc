@@ -358,22 +358,25 @@ void WriterCore::AddRows(const std::vector<float>& qpos, const std::vector<float
   num_frames_ += t;
 }
 
+void WriterCore::WriteChunk(int camera, int64_t frame, const std::vector<uint8_t>& zstd) {
+  Lock lock;
+  const std::string name = kImages + cameras_[camera].name;
+  Handle d = OpenDataset(file_, name);
+  hsize_t offset[4] = {hsize_t(num_frames_ + frame), 0, 0, 0};
+  if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, zstd.size(), zstd.data()) < 0)
+    Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + frame) +
+                             DriverWhy());
+}
+
 void WriterCore::AddCompressed(const CompressedEpisode& e) {
   if (streaming_) throw std::logic_error(path_ + ": Writer::Add while an episode is streamed");
   Lock lock;
   const int64_t t = e.num_frames;
   ExtendImages(num_frames_ + t);
-  for (size_t c = 0; c < cameras_.size(); ++c) {
-    std::string name = kImages + cameras_[c].name;
-    Handle d = OpenDataset(file_, name);
-    for (int64_t i = 0; i < t; ++i) {
-      hsize_t offset[4] = {hsize_t(num_frames_ + i), 0, 0, 0};
-      const std::vector<uint8_t>& chunk = e.chunks[c][i];
-      if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, chunk.size(), chunk.data()) < 0)
-        Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + i) +
-                                 DriverWhy());
-    }
-  }
+  // Frame-major (frame 0 of every camera, then frame 1...): the order a streamed episode's
+  // chunks are written in too, so both give the same bytes (schemas/dataset_v1.md).
+  for (int64_t i = 0; i < t; ++i)
+    for (size_t c = 0; c < cameras_.size(); ++c) WriteChunk(static_cast<int>(c), i, e.chunks[c][i]);
   AddRows(e.qpos, e.action, e.timestamp_ns, t, e.source, e.success);
 }
 
@@ -397,6 +400,9 @@ void WriterCore::BeginStream(const Episode& e) {
   stream_.source = e.source;
   stream_.success = e.success;
   stream_got_.assign(cameras_.size(), std::vector<bool>(size_t(e.num_frames), false));
+  stream_waiting_.clear();
+  stream_waiting_bytes_ = 0;
+  stream_next_ = 0;
   streaming_ = true;
 }
 
@@ -420,14 +426,39 @@ void WriterCore::AddStreamFrame(int camera, int64_t frame, const std::vector<uin
     throw std::invalid_argument(where + ": camera " + cam.name + " compressed frame " +
                                 std::to_string(frame) + " is not a zstd frame of H*W*3 = " +
                                 std::to_string(frame_bytes) + " bytes");
-  Lock lock;
-  std::string name = kImages + cam.name;
-  Handle d = OpenDataset(file_, name);
-  hsize_t offset[4] = {hsize_t(num_frames_ + frame), 0, 0, 0};
-  if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, zstd.size(), zstd.data()) < 0)
-    Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + frame) +
-                             DriverWhy());
   stream_got_[camera][frame] = true;
+  // Chunks go to the file in frame-major order, as Add writes them: a frame that comes early
+  // (another camera's frame of an earlier tick is still being decoded) waits here; past
+  // kReorderBytes the earliest waiting frames are written out of order (same data, other
+  // addresses).
+  const int64_t ncam = static_cast<int64_t>(cameras_.size());
+  const int64_t pos = frame * ncam + camera;
+  if (pos != stream_next_) {
+    stream_waiting_bytes_ += zstd.size();
+    stream_waiting_.emplace(pos, zstd);
+    while (stream_waiting_bytes_ > kReorderBytes) {
+      auto it = stream_waiting_.begin();
+      WriteChunk(static_cast<int>(it->first % ncam), it->first / ncam, it->second);
+      stream_waiting_bytes_ -= it->second.size();
+      stream_waiting_.erase(it);
+    }
+    return;
+  }
+  WriteChunk(camera, frame, zstd);
+  ++stream_next_;
+  // Then every waiting frame that is now next, and past positions already given.
+  const int64_t end = stream_.num_frames * ncam;
+  while (stream_next_ < end) {
+    auto it = stream_waiting_.find(stream_next_);
+    if (it != stream_waiting_.end()) {
+      WriteChunk(static_cast<int>(stream_next_ % ncam), stream_next_ / ncam, it->second);
+      stream_waiting_bytes_ -= it->second.size();
+      stream_waiting_.erase(it);
+    } else if (!stream_got_[stream_next_ % ncam][stream_next_ / ncam]) {
+      break;
+    }
+    ++stream_next_;
+  }
 }
 
 void WriterCore::EndStream() {
@@ -439,18 +470,26 @@ void WriterCore::EndStream() {
                                     (stream_.source.empty() ? "" : " (" + stream_.source + ")") +
                                     ": camera " + cameras_[c].name + " frame " +
                                     std::to_string(i) + " was never given");
+  const int64_t ncam = static_cast<int64_t>(cameras_.size());
+  for (const auto& [pos, chunk] : stream_waiting_)
+    WriteChunk(static_cast<int>(pos % ncam), pos / ncam, chunk);
   AddRows(stream_.qpos, stream_.action, stream_.timestamp_ns, stream_.num_frames,
           stream_.source, stream_.success);
+  ClearStream();
+}
+
+void WriterCore::ClearStream() {
   streaming_ = false;
   stream_ = Episode();
   stream_got_.clear();
+  stream_waiting_.clear();
+  stream_waiting_bytes_ = 0;
+  stream_next_ = 0;
 }
 
 void WriterCore::AbortStream() {
   if (!streaming_) return;
-  streaming_ = false;
-  stream_ = Episode();
-  stream_got_.clear();
+  ClearStream();
   // Shrinking drops the chunks past the extent: nothing of the episode stays referenced.
   ExtendImages(num_frames_);
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,9 @@ class WriterCore {
   void AddRows(const std::vector<float>& qpos, const std::vector<float>& action,
                const std::vector<int64_t>& timestamp_ns, int64_t t, const std::string& source,
                int8_t success);
+  // One stored chunk: frame `frame` of the episode being added, camera `camera`.
+  void WriteChunk(int camera, int64_t frame, const std::vector<uint8_t>& zstd);
+  void ClearStream();
   // Sets every image dataset's frame count to `frames`.
   void ExtendImages(int64_t frames);
   // Finish's HDF5 part: the episode table, window index, stats, splits and meta; flushes and
@@ -99,6 +103,12 @@ class WriterCore {
   bool streaming_ = false;
   Episode stream_;                           // the begun episode, without images
   std::vector<std::vector<bool>> stream_got_;  // [camera][frame]: given
+  // Frames given before their turn in frame-major order (position frame * cameras + camera),
+  // their bytes, and the next position to write.
+  static constexpr size_t kReorderBytes = size_t(32) << 20;
+  std::map<int64_t, std::vector<uint8_t>> stream_waiting_;
+  size_t stream_waiting_bytes_ = 0;
+  int64_t stream_next_ = 0;
   std::vector<float> all_qpos_;    // kept for the stats at Finish()
   std::vector<float> all_action_;
   std::string created_by_;

@@ -236,12 +236,16 @@ constexpr size_t kStreamQueueBytes = size_t(16) << 20;
 
 class Stream : public internal::FrameSink {
  public:
+  // `raw`: the frames come as pixels and the writer's thread compresses them.
+  explicit Stream(bool raw) : raw_(raw) {}
+  bool raw() const override { return raw_; }
+
   struct Item {
     bool begin = false;
     dataset::Episode meta;  // begin
     int camera = 0;
     std::vector<int64_t> frames;
-    std::vector<uint8_t> zstd;
+    std::vector<uint8_t> data;  // the zstd frame, or its pixels for a raw() stream
   };
 
   void Begin(dataset::Episode meta) override {
@@ -250,11 +254,11 @@ class Stream : public internal::FrameSink {
     it.meta = std::move(meta);
     Push(std::move(it));
   }
-  void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> zstd) override {
+  void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> data) override {
     Item it;
     it.camera = camera;
     it.frames = std::move(frames);
-    it.zstd = std::move(zstd);
+    it.data = std::move(data);
     Push(std::move(it));
   }
   // The reader returned or threw: no more items.
@@ -279,7 +283,7 @@ class Stream : public internal::FrameSink {
     if (queue_.empty()) return false;
     *out = std::move(queue_.front());
     queue_.pop_front();
-    bytes_ -= out->zstd.size();
+    bytes_ -= out->data.size();
     cv_.notify_all();
     return true;
   }
@@ -289,11 +293,12 @@ class Stream : public internal::FrameSink {
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait(lock, [&] { return cancelled_ || queue_.empty() || bytes_ < kStreamQueueBytes; });
     if (cancelled_) throw Cancelled{};
-    bytes_ += it.zstd.size();
+    bytes_ += it.data.size();
     queue_.push_back(std::move(it));
     cv_.notify_all();
   }
 
+  const bool raw_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Item> queue_;
@@ -532,7 +537,9 @@ IngestReport Ingest(const IngestOptions& o) {
       d.report.source = work[i].ref.label;
       std::shared_ptr<Stream> st;
       if (work[i].source->streams() && !whole_episodes) {
-        st = std::make_shared<Stream>();
+        // One job: the worker decodes, this thread compresses and writes, side by side. More
+        // jobs compress on their own threads (one writer thread would bound them).
+        st = std::make_shared<Stream>(/*raw=*/o.jobs == 1);
         std::lock_guard<std::mutex> lock(mu);
         streams[i] = st;
         if (stop) st->Cancel();  // the driver is leaving: it cancelled the streams it saw
@@ -604,7 +611,10 @@ IngestReport Ingest(const IngestOptions& o) {
               writer->BeginEpisode(item.meta);
               begun = true;
             } else {
-              for (int64_t f : item.frames) writer->AddFrame(item.camera, f, item.zstd);
+              if (st->raw())
+                item.data = dataset::CompressFrame(item.data.data(), item.data.size(),
+                                                   o.writer.zstd_level);
+              for (int64_t f : item.frames) writer->AddFrame(item.camera, f, item.data);
             }
           } catch (const std::invalid_argument& e) {
             refused = e.what();

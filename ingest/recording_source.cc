@@ -273,8 +273,8 @@ class RecordingSource : public Source {
     std::vector<std::map<int64_t, std::vector<int64_t>>> needed(ncam);  // ordinal -> ticks
     for (size_t c = 0; c < ncam; ++c)
       for (int64_t k = 0; k < T; ++k) needed[c][cam_ordinal[c][sync.index[c][k]]].push_back(k);
-    // Each frame is compressed as soon as it is decoded and goes to the sink (the writer stores
-    // exactly these bytes), so a long recording holds neither its raw pixels nor its compressed
+    // Each frame is compressed as soon as it is decoded (here, or on the sink's thread when it
+    // asks for raw frames) and goes to the sink (the writer stores exactly these bytes), so a long recording holds neither its raw pixels nor its compressed
     // episode. The episode goes to the sink once every camera's size is known: at once with
     // --image-size, else at each camera's first decoded frame (the frames decoded before that,
     // usually a handful, wait here).
@@ -286,7 +286,7 @@ class RecordingSource : public Source {
     struct Pending {
       int camera;
       std::vector<int64_t> frames;
-      std::vector<uint8_t> zstd;
+      std::vector<uint8_t> data;  // as Frame takes it
     };
     std::vector<Pending> pending;
     bool begun = false;
@@ -295,7 +295,7 @@ class RecordingSource : public Source {
         if (cf.height == 0) return;
       sink->Begin(ep);
       begun = true;
-      for (Pending& p : pending) sink->Frame(p.camera, std::move(p.frames), std::move(p.zstd));
+      for (Pending& p : pending) sink->Frame(p.camera, std::move(p.frames), std::move(p.data));
       pending.clear();
     };
     begin_if_sized();
@@ -332,8 +332,10 @@ class RecordingSource : public Source {
                                              std::to_string(cf.height) +
                                              " (use --image-size to resize)");
                   }
-                  std::vector<uint8_t> z = dataset::CompressFrame(
-                      img.pixels.data(), img.pixels.size(), o_.writer.zstd_level);
+                  std::vector<uint8_t> z =
+                      sink->raw() ? std::move(img.pixels)
+                                  : dataset::CompressFrame(img.pixels.data(), img.pixels.size(),
+                                                           o_.writer.zstd_level);
                   std::vector<int64_t> frames = std::move(it->second);
                   needed[c].erase(it);
                   if (begun) {

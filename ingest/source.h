@@ -30,10 +30,14 @@ class FrameSink {
   // The episode without images (each camera's name, height and width set, pixels and
   // zstd_frames empty): once, before the first Frame.
   virtual void Begin(dataset::Episode meta) = 0;
-  // One camera frame, zstd-compressed (dataset::CompressFrame), stored at each of `frames`
-  // (the ticks that use this message). May block while the queue is full, and throw when the
-  // driver gave the episode up.
-  virtual void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> zstd) = 0;
+  // One camera frame, stored at each of `frames` (the ticks that use this message): zstd-
+  // compressed (dataset::CompressFrame at the options' level), or its raw [H, W, 3] pixels
+  // when raw() (the sink compresses them). May block while the queue is full, and throw when
+  // the driver gave the episode up.
+  virtual void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> data) = 0;
+  // True: Frame gets raw pixels, and the sink's thread compresses them (the driver with one
+  // job: decode and compression then run side by side).
+  virtual bool raw() const { return false; }
 };
 
 // A FrameSink that assembles the whole Episode (its cameras' zstd_frames).
@@ -44,10 +48,10 @@ class CollectSink : public FrameSink {
     for (dataset::CameraFrames& c : episode.cameras)
       c.zstd_frames.resize(static_cast<size_t>(episode.num_frames));
   }
-  void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> zstd) override {
+  void Frame(int camera, std::vector<int64_t> frames, std::vector<uint8_t> data) override {
     std::vector<std::vector<uint8_t>>& out = episode.cameras[camera].zstd_frames;
-    for (size_t j = 0; j + 1 < frames.size(); ++j) out[frames[j]] = zstd;
-    if (!frames.empty()) out[frames.back()] = std::move(zstd);
+    for (size_t j = 0; j + 1 < frames.size(); ++j) out[frames[j]] = data;
+    if (!frames.empty()) out[frames.back()] = std::move(data);
   }
   dataset::Episode episode;
 };

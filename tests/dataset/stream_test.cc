@@ -119,6 +119,40 @@ TEST(Stream, SameDatasetAsAdd) {
     w.Finish();
   }
   ExpectSameDataset(a, b);
+  // Chunks are stored frame-major either way: the files are the same bytes.
+  EXPECT_TRUE(Bytes(a) == Bytes(b));
+}
+
+// Noise frames that do not compress: 128x128x3 = 48 KiB each.
+Episode NoiseEpisode(int64_t frames, uint64_t seed) {
+  Episode e = MakeEpisode(frames, 1, 128, 128);
+  std::mt19937_64 rng(seed);
+  for (CameraFrames& c : e.cameras)
+    for (uint8_t& p : c.pixels) p = static_cast<uint8_t>(rng());
+  return e;
+}
+
+// One camera's frames all before the other's (a recording whose topics are not interleaved):
+// past 32 MiB waiting, chunks go to the file out of frame-major order, the data the same.
+TEST(Stream, CamerasFarApartStillGiveTheSameData) {
+  TempDir dir;
+  const std::string a = dir / "add.h5", b = dir / "stream.h5";
+  Episode e = NoiseEpisode(760, 7);  // 760 * 48 KiB = 35.6 MiB per camera
+  {
+    Writer w = Writer::Create(a, SmallOptions());
+    w.Add(e);
+    w.Finish();
+  }
+  auto chunks = Chunks(e);
+  {
+    Writer w = Writer::Create(b, SmallOptions());
+    w.BeginEpisode(Meta(e));
+    for (int c = 1; c >= 0; --c)
+      for (int64_t t = 0; t < e.num_frames; ++t) w.AddFrame(c, t, chunks[c][t]);
+    w.EndEpisode();
+    w.Finish();
+  }
+  ExpectSameDataset(a, b);
 }
 
 TEST(Stream, AbortLeavesNoTrace) {
