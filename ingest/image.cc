@@ -321,6 +321,31 @@ int DecodeFlagFor(int w, int h, const ImageTarget& t) {
   return cv::IMREAD_COLOR;
 }
 
+namespace {
+
+bool IsJpeg(const uint8_t* d, size_t n) {
+  return n >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF;
+}
+
+// The decode of a plain JPEG into `decoded` (this thread's recycled memory); returns the image.
+cv::Mat DecodeJpegMat(const uint8_t* d, size_t n, const ImageTarget& t, cv::Mat* decoded) {
+  if (n > 0x7fffffff) throw std::runtime_error("compressed image larger than 2 GiB");
+  CheckCompressedImageSize(d, n, "compressed image");
+  cv::Mat buf(1, static_cast<int>(n), CV_8U, const_cast<uint8_t*>(d));
+  int flag = cv::IMREAD_COLOR;
+  int w = 0, h = 0;
+  if (JpegSize(d, n, &w, &h)) flag = DecodeFlagFor(w, h, t);
+  // A fresh (empty) Mat each time, so a failed decode leaves it empty, whose memory comes from
+  // this thread's recycled block: no large allocation (and no fresh zeroed pages) per frame.
+  decoded->allocator = &RecyclingAllocator::ForThisThread();
+  cv::Mat img = cv::imdecode(buf, flag, decoded);
+  if (img.empty() || decoded->empty())
+    throw std::runtime_error("cannot decode the JPEG data (" + std::to_string(n) + " bytes)");
+  return img;
+}
+
+}  // namespace
+
 static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget& t) {
   const uint8_t* d = m.data;
   size_t n = m.size;
@@ -331,14 +356,13 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
     n -= 12;
   }
   static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-  bool jpeg = n >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF;
+  bool jpeg = IsJpeg(d, n);
   bool png = n >= 8 && std::equal(kPng, kPng + 8, d);
   if (!jpeg && !png)
     throw std::runtime_error("compressed image (format '" + m.format + "', " + std::to_string(n) +
                              " bytes) is neither JPEG nor PNG");
   if (n > 0x7fffffff) throw std::runtime_error("compressed image larger than 2 GiB");
   CheckCompressedImageSize(d, n, "compressed image");
-  cv::Mat buf(1, static_cast<int>(n), CV_8U, const_cast<uint8_t*>(d));
   cv::Mat img;
   if (depth) {
     if (!png) throw std::runtime_error("compressedDepth image is not a PNG");
@@ -346,22 +370,47 @@ static RgbImage ConvertCompressed(const CompressedImageMsg& m, const ImageTarget
     if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 256.0);
     return Finish(img, t, cv::COLOR_GRAY2RGB);
   }
-  int flag = cv::IMREAD_COLOR;
-  int w = 0, h = 0;
-  if (jpeg && JpegSize(d, n, &w, &h)) flag = DecodeFlagFor(w, h, t);
-  // A fresh (empty) Mat each time, so a failed decode leaves it empty, whose memory comes from
-  // this thread's recycled block: no large allocation (and no fresh zeroed pages) per frame.
-  cv::Mat decoded;
-  decoded.allocator = &RecyclingAllocator::ForThisThread();
   if (png) {
     img = DecodePng(d, n, PngMode::kColor, "compressed image");  // libpng quiet (ingest/png.h)
     return Finish(img, t, cv::COLOR_BGR2RGB);
   }
-  img = cv::imdecode(buf, flag, &decoded);
-  if (img.empty() || decoded.empty())
-    throw std::runtime_error(std::string("cannot decode the ") + (jpeg ? "JPEG" : "PNG") + " data (" +
-                             std::to_string(n) + " bytes)");
+  cv::Mat decoded;
+  img = DecodeJpegMat(d, n, t, &decoded);
   return Finish(img, t, cv::COLOR_BGR2RGB);
+}
+
+bool DecodeJpeg(const CompressedImageMsg& m, const ImageTarget& t, DecodedImage* out) {
+  if (m.format.find("compressedDepth") != std::string::npos || !IsJpeg(m.data, m.size))
+    return false;
+  try {
+    cv::Mat decoded;
+    cv::Mat img = DecodeJpegMat(m.data, m.size, t, &decoded);
+    if (img.type() != CV_8UC3) return false;  // not the common case: ConvertImage does it all
+    out->height = img.rows;
+    out->width = img.cols;
+    out->bgr.resize(size_t(img.rows) * img.cols * 3);
+    cv::Mat dst(img.rows, img.cols, CV_8UC3, out->bgr.data());
+    img.copyTo(dst);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error("OpenCV cannot decode the compressed image: " + std::string(e.what()));
+  }
+  return true;
+}
+
+RgbImage FinishImage(const DecodedImage& img, const ImageTarget& t) {
+  cv::Mat src(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.bgr.data()));
+  return Finish(src, t, cv::COLOR_BGR2RGB);
+}
+
+void FinishedSize(int h, int w, const ImageTarget& t, int* out_h, int* out_w) {
+  if (t.size > 0) {
+    *out_h = *out_w = t.size;
+  } else if (t.center_crop && h != w) {
+    *out_h = *out_w = std::min(h, w);
+  } else {
+    *out_h = h;
+    *out_w = w;
+  }
 }
 
 // OpenCV reports failures as cv::Exception; callers see std::runtime_error like every other

@@ -54,4 +54,19 @@ void CheckCompressedImageSize(const uint8_t* data, size_t size, const std::strin
 // The OpenCV imdecode flag the compressed path uses for a source of w x h (reduced JPEG).
 int DecodeFlagFor(int width, int height, const ImageTarget& target);
 
+// ConvertImage of a colour JPEG in two steps, so that ingest can decode on a reader's thread
+// and finish (crop, resize, colour conversion) on the writer's: FinishImage(DecodeJpeg(m))
+// gives ConvertImage(m)'s pixels (ConvertImage itself takes this path for JPEGs).
+struct DecodedImage {
+  int height = 0, width = 0;
+  std::vector<uint8_t> bgr;  // [height, width, 3] BGR, as decoded (at a reduced scale)
+};
+// False (and `out` untouched) when `msg` is not a plain JPEG (PNG, compressedDepth, other data),
+// which ConvertImage handles whole; throws std::runtime_error as ConvertImage does on a JPEG it
+// cannot decode.
+bool DecodeJpeg(const CompressedImageMsg& msg, const ImageTarget& target, DecodedImage* out);
+RgbImage FinishImage(const DecodedImage& img, const ImageTarget& target);
+// The height and width FinishImage gives for a decoded image of h x w.
+void FinishedSize(int h, int w, const ImageTarget& target, int* out_h, int* out_w);
+
 }  // namespace d3p::ingest::internal

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <future>
 #include <map>
 #include <mutex>
@@ -246,6 +247,8 @@ class Stream : public internal::FrameSink {
     int camera = 0;
     std::vector<int64_t> frames;
     std::vector<uint8_t> data;  // the zstd frame, or its pixels for a raw() stream
+    std::function<std::vector<uint8_t>()> finish;  // a Deferred frame: makes `data`
+    size_t bytes = 0;                               // held in the queue
   };
 
   void Begin(dataset::Episode meta) override {
@@ -258,7 +261,17 @@ class Stream : public internal::FrameSink {
     Item it;
     it.camera = camera;
     it.frames = std::move(frames);
+    it.bytes = data.size();
     it.data = std::move(data);
+    Push(std::move(it));
+  }
+  void Deferred(int camera, std::vector<int64_t> frames,
+                std::function<std::vector<uint8_t>()> finish, size_t bytes) override {
+    Item it;
+    it.camera = camera;
+    it.frames = std::move(frames);
+    it.finish = std::move(finish);
+    it.bytes = bytes;
     Push(std::move(it));
   }
   // The reader returned or threw: no more items.
@@ -283,7 +296,7 @@ class Stream : public internal::FrameSink {
     if (queue_.empty()) return false;
     *out = std::move(queue_.front());
     queue_.pop_front();
-    bytes_ -= out->data.size();
+    bytes_ -= out->bytes;
     cv_.notify_all();
     return true;
   }
@@ -293,7 +306,7 @@ class Stream : public internal::FrameSink {
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait(lock, [&] { return cancelled_ || queue_.empty() || bytes_ < kStreamQueueBytes; });
     if (cancelled_) throw Cancelled{};
-    bytes_ += it.data.size();
+    bytes_ += it.bytes;
     queue_.push_back(std::move(it));
     cv_.notify_all();
   }
@@ -611,6 +624,7 @@ IngestReport Ingest(const IngestOptions& o) {
               writer->BeginEpisode(item.meta);
               begun = true;
             } else {
+              if (item.finish) item.data = item.finish();  // resize + colour of a JPEG
               if (st->raw())
                 item.data = dataset::CompressFrame(item.data.data(), item.data.size(),
                                                    o.writer.zstd_level);

@@ -283,11 +283,6 @@ class RecordingSource : public Source {
       ep.cameras[c].name = m_.cameras[c].first;
       if (o_.image_size > 0) ep.cameras[c].height = ep.cameras[c].width = o_.image_size;
     }
-    struct Pending {
-      int camera;
-      std::vector<int64_t> frames;
-      std::vector<uint8_t> data;  // as Frame takes it
-    };
     std::vector<Pending> pending;
     bool begun = false;
     auto begin_if_sized = [&] {
@@ -295,7 +290,7 @@ class RecordingSource : public Source {
         if (cf.height == 0) return;
       sink->Begin(ep);
       begun = true;
-      for (Pending& p : pending) sink->Frame(p.camera, std::move(p.frames), std::move(p.data));
+      for (Pending& p : pending) Deliver(sink, std::move(p));
       pending.clear();
     };
     begin_if_sized();
@@ -310,12 +305,24 @@ class RecordingSource : public Source {
                   if (it == needed[c].end()) return;
                   const TopicMeta& tm = rec->topics()[msg.topic];
                   Wire w = WireOf(tm.encoding);
+                  // With a raw() sink, a colour JPEG is only decoded here; its resize and
+                  // colour conversion run on the sink's thread (FinishImage), beside the next
+                  // decode. Everything else is converted here.
                   RgbImage img;
+                  DecodedImage decoded;
+                  bool deferred = false;
                   try {
-                    if (NormalizeType(tm.type) == kImage)
+                    if (NormalizeType(tm.type) == kImage) {
                       img = ConvertImage(DecodeImage(msg.data, msg.size, w), target);
-                    else
-                      img = ConvertImage(DecodeCompressedImage(msg.data, msg.size, w), target);
+                    } else {
+                      CompressedImageMsg cm = DecodeCompressedImage(msg.data, msg.size, w);
+                      deferred = sink->raw() && DecodeJpeg(cm, target, &decoded);
+                      if (deferred)
+                        FinishedSize(decoded.height, decoded.width, target, &img.height,
+                                     &img.width);
+                      else
+                        img = ConvertImage(cm, target);
+                    }
                   } catch (const std::runtime_error& e) {
                     throw std::runtime_error(path_ + ": " + tm.name + ": message at " +
                                              Stamp(msg.log_time_ns) + " (log time): " + e.what());
@@ -332,16 +339,22 @@ class RecordingSource : public Source {
                                              std::to_string(cf.height) +
                                              " (use --image-size to resize)");
                   }
-                  std::vector<uint8_t> z =
-                      sink->raw() ? std::move(img.pixels)
-                                  : dataset::CompressFrame(img.pixels.data(), img.pixels.size(),
-                                                           o_.writer.zstd_level);
-                  std::vector<int64_t> frames = std::move(it->second);
+                  Pending p{c, std::move(it->second), {}, {}, 0};
                   needed[c].erase(it);
-                  if (begun) {
-                    sink->Frame(c, std::move(frames), std::move(z));
+                  if (deferred) {
+                    p.bytes = decoded.bgr.size();
+                    p.finish = [d = std::make_shared<DecodedImage>(std::move(decoded)),
+                                target] { return FinishImage(*d, target).pixels; };
                   } else {
-                    pending.push_back({c, std::move(frames), std::move(z)});
+                    p.data = sink->raw() ? std::move(img.pixels)
+                                         : dataset::CompressFrame(img.pixels.data(),
+                                                                  img.pixels.size(),
+                                                                  o_.writer.zstd_level);
+                  }
+                  if (begun) {
+                    Deliver(sink, std::move(p));
+                  } else {
+                    pending.push_back(std::move(p));
                     begin_if_sized();
                   }
                 });
@@ -354,6 +367,22 @@ class RecordingSource : public Source {
   }
 
  private:
+  // A decoded frame on its way to the sink: its data (as FrameSink::Frame takes it), or for a
+  // JPEG deferred to a raw() sink, the rest of its conversion.
+  struct Pending {
+    int camera;
+    std::vector<int64_t> frames;
+    std::vector<uint8_t> data;
+    std::function<std::vector<uint8_t>()> finish;
+    size_t bytes;
+  };
+  static void Deliver(FrameSink* sink, Pending p) {
+    if (p.finish)
+      sink->Deferred(p.camera, std::move(p.frames), std::move(p.finish), p.bytes);
+    else
+      sink->Frame(p.camera, std::move(p.frames), std::move(p.data));
+  }
+
   bool HasGripper() const { return !m_.gripper.empty() || !m_.gripper_joints.empty(); }
 
   // Names of the first JointState on the joints topic, finger joints excluded.

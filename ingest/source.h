@@ -38,6 +38,13 @@ class FrameSink {
   // True: Frame gets raw pixels, and the sink's thread compresses them (the driver with one
   // job: decode and compression then run side by side).
   virtual bool raw() const { return false; }
+  // raw() sinks also get frames whose pixels `finish` makes on the sink's thread (the resize
+  // and colour conversion of a decoded JPEG); `bytes` are held until then.
+  virtual void Deferred(int camera, std::vector<int64_t> frames,
+                        std::function<std::vector<uint8_t>()> finish, size_t bytes) {
+    (void)bytes;
+    Frame(camera, std::move(frames), finish());
+  }
 };
 
 // A FrameSink that assembles the whole Episode (its cameras' zstd_frames).

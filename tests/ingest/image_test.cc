@@ -105,5 +105,40 @@ TEST(Image, BadJpegAfterAGoodOneIsAnErrorNotTheOldFrame) {
   EXPECT_EQ(ConvertImage(m, {32, false}).width, 32);
 }
 
+// Ingest decodes a JPEG on a reader's thread and finishes it on the writer's: the two steps
+// give ConvertImage's pixels for every target, and refuse what it refuses.
+TEST(Image, DecodeThenFinishIsConvertImage) {
+  cv::Mat img = Scene(480, 640, CV_8UC3, 5);
+  std::vector<uint8_t> jpg;
+  cv::imencode(".jpg", img, jpg, {cv::IMWRITE_JPEG_QUALITY, 85});
+  CompressedImageMsg m;
+  m.format = "jpeg";
+  m.data = jpg.data();
+  m.size = jpg.size();
+  for (ImageTarget t : {ImageTarget{128, false}, ImageTarget{128, true}, ImageTarget{0, false},
+                        ImageTarget{0, true}, ImageTarget{64, false}, ImageTarget{700, false}}) {
+    DecodedImage d;
+    ASSERT_TRUE(DecodeJpeg(m, t, &d));
+    RgbImage two = FinishImage(d, t), one = ConvertImage(m, t);
+    int h = 0, w = 0;
+    FinishedSize(d.height, d.width, t, &h, &w);
+    EXPECT_EQ(two.height, one.height) << t.size << " " << t.center_crop;
+    EXPECT_EQ(two.width, one.width);
+    EXPECT_EQ(h, one.height);
+    EXPECT_EQ(w, one.width);
+    EXPECT_TRUE(two.pixels == one.pixels) << t.size << " " << t.center_crop;
+  }
+  std::vector<uint8_t> png;
+  cv::imencode(".png", img, png);
+  m.data = png.data();
+  m.size = png.size();
+  DecodedImage d;
+  EXPECT_FALSE(DecodeJpeg(m, {128, false}, &d));  // not a JPEG: ConvertImage does it whole
+  std::vector<uint8_t> bad = {0xFF, 0xD8, 0xFF, 0x00, 1, 2, 3, 4, 5, 6, 7, 8};
+  m.data = bad.data();
+  m.size = bad.size();
+  EXPECT_THROW(DecodeJpeg(m, {128, false}, &d), std::runtime_error);
+}
+
 }  // namespace
 }  // namespace d3p::ingest::internal
