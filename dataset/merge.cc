@@ -7,6 +7,7 @@
 #include "base/base.h"
 #include "dataset/dataset.h"
 #include "dataset/layout.h"
+#include "dataset/merge.h"
 #include "dataset/writer_core.h"
 
 namespace d3p::dataset {
@@ -71,21 +72,15 @@ bool DecodesTo(const std::vector<uint8_t>& chunk, size_t bytes) {
 
 }  // namespace
 
-void Merge(const std::vector<std::string>& inputs, const std::string& out,
-           const MergeOptions& options) {
-  if (inputs.empty()) throw std::invalid_argument("merge needs at least one input");
-  // By identity, not by spelling: `-o ./a.h5` for input a.h5, a hard link or a symlink to an
-  // input would be overwritten (or, for OUT.partial, deleted) before it is read.
-  for (const std::string& in : inputs) {
-    if (base::SameFile(in, out))
-      throw std::invalid_argument(out + ": output is also an input (" + in + ")");
-    if (base::SameFile(in, out + ".partial"))
-      throw std::invalid_argument(out + ": input " + in + " is the output's partial file");
-  }
+namespace {
+
+// Everything but the images of each input is checked before anything is written (the image
+// chunks are checked as they are copied): an invalid input never becomes a valid-looking
+// output. Each must be compatible with `first` (or with the first input when null).
+std::vector<DatasetInfo> CheckInputs(const std::vector<std::string>& inputs,
+                                     const DatasetInfo* first, const std::string& first_name) {
   std::vector<DatasetInfo> infos;
   for (const std::string& in : inputs) {
-    // Everything but the images is checked before anything is written (the image chunks are
-    // checked as they are copied): an invalid input never becomes a valid-looking output.
     ValidateOptions vo;
     vo.check_images = false;
     std::vector<Problem> problems = Validate(in, vo);
@@ -97,39 +92,26 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
                                              " more; run d3p validate " + in + ")"
                                        : ""));
     infos.push_back(ReadInfo(in));
-    std::string diff = Difference(infos.front(), infos.back());
+    const DatasetInfo& ref = first ? *first : infos.front();
+    std::string diff = Difference(ref, infos.back());
     if (!diff.empty())
-      throw std::invalid_argument(in + ": incompatible with " + inputs.front() + ": " + diff);
+      throw std::invalid_argument(in + ": incompatible with " +
+                                  (first ? first_name : inputs.front()) + ": " + diff);
   }
-  const DatasetInfo& first = infos.front();
-  WriterOptions wo;
-  wo.fps = first.fps;
-  wo.horizon = first.horizon;
-  wo.chunk = first.chunk;
-  wo.pad_mode = first.pad_mode;
-  wo.zstd_level = first.zstd_level > 0 ? first.zstd_level : 3;
-  wo.threads = options.threads;
-  wo.action_kind = first.action_kind;
-  wo.joint_names = first.joint_names;
-  std::ostringstream prov;
-  prov << "{\"merged_from\": [";
-  for (size_t i = 0; i < inputs.size(); ++i)
-    prov << (i ? ", " : "") << "{\"path\": " << JsonString(inputs[i])
-         << ", \"provenance\": " << (infos[i].provenance_json.empty() ? "{}" : infos[i].provenance_json)
-         << "}";
-  prov << "]}";
-  wo.provenance_json = options.provenance_json.empty() ? prov.str() : options.provenance_json;
+  return infos;
+}
 
-  internal::WriterCore core(out, wo);
-  core.set_splits(options.splits);
-  std::vector<CameraInfo> cams = first.cameras;
-  core.SetLayout(cams, first.qpos_dim, first.action_dim, out);
+// Appends every episode of `inputs` to `core`, streamed chunk by chunk, frame-major.
+void CopyEpisodes(internal::WriterCore& core, const std::vector<std::string>& inputs,
+                  const std::vector<DatasetInfo>& infos, const DatasetInfo& layout,
+                  int zstd_level, const MergeOptions& options) {
+  const std::vector<CameraInfo>& cams = layout.cameras;
   int64_t total = 0, done = 0;
   for (const DatasetInfo& info : infos) total += info.num_frames;
   std::vector<uint8_t> pixels;
   for (size_t i = 0; i < inputs.size(); ++i) {
     Reader reader(inputs[i]);
-    const int dq = first.qpos_dim, da = first.action_dim;
+    const int dq = layout.qpos_dim, da = layout.action_dim;
     for (const EpisodeInfo& ep : infos[i].episodes) {
       // Streamed (Writer::BeginEpisode): one chunk in memory at a time, whatever the length.
       Episode meta;
@@ -157,7 +139,7 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
           }
           if (!raw_ok || !IsZstdFrame(chunk)) {
             reader.ReadImage(static_cast<int>(c), ep.start + t, &pixels);
-            chunk = internal::ZstdCompress(pixels.data(), pixels.size(), wo.zstd_level);
+            chunk = internal::ZstdCompress(pixels.data(), pixels.size(), zstd_level);
           } else if (!DecodesTo(chunk, size_t(cams[c].height) * cams[c].width * 3)) {
             throw std::runtime_error(inputs[i] + ": /frames/images/" + cams[c].name + ": frame " +
                                      std::to_string(ep.start + t) +
@@ -171,6 +153,61 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
       if (options.progress) options.progress(done, total);
     }
   }
+}
+
+}  // namespace
+
+void Merge(const std::vector<std::string>& inputs, const std::string& out,
+           const MergeOptions& options) {
+  if (inputs.empty()) throw std::invalid_argument("merge needs at least one input");
+  // By identity, not by spelling: `-o ./a.h5` for input a.h5, a hard link or a symlink to an
+  // input would be overwritten (or, for OUT.partial, deleted) before it is read.
+  for (const std::string& in : inputs) {
+    if (base::SameFile(in, out))
+      throw std::invalid_argument(out + ": output is also an input (" + in + ")");
+    if (base::SameFile(in, out + ".partial"))
+      throw std::invalid_argument(out + ": input " + in + " is the output's partial file");
+  }
+  std::vector<DatasetInfo> infos = CheckInputs(inputs, nullptr, "");
+  const DatasetInfo& first = infos.front();
+  WriterOptions wo;
+  wo.fps = first.fps;
+  wo.horizon = first.horizon;
+  wo.chunk = first.chunk;
+  wo.pad_mode = first.pad_mode;
+  wo.zstd_level = first.zstd_level > 0 ? first.zstd_level : 3;
+  wo.threads = options.threads;
+  wo.action_kind = first.action_kind;
+  wo.joint_names = first.joint_names;
+  std::ostringstream prov;
+  prov << "{\"merged_from\": [";
+  for (size_t i = 0; i < inputs.size(); ++i)
+    prov << (i ? ", " : "") << "{\"path\": " << JsonString(inputs[i])
+         << ", \"provenance\": " << (infos[i].provenance_json.empty() ? "{}" : infos[i].provenance_json)
+         << "}";
+  prov << "]}";
+  wo.provenance_json = options.provenance_json.empty() ? prov.str() : options.provenance_json;
+
+  internal::WriterCore core(out, wo);
+  core.set_splits(options.splits);
+  core.SetLayout(first.cameras, first.qpos_dim, first.action_dim, out);
+  CopyEpisodes(core, inputs, infos, first, wo.zstd_level, options);
+  core.Finish();
+}
+
+void MergeInto(const std::string& base, const std::vector<std::string>& inputs,
+               const MergeOptions& options) {
+  if (inputs.empty()) throw std::invalid_argument("merge --into needs at least one input");
+  for (const std::string& in : inputs)
+    if (base::SameFile(in, base))
+      throw std::invalid_argument(base + ": the file to append to is also an input (" + in + ")");
+  const DatasetInfo info = ReadInfo(base);
+  std::vector<DatasetInfo> infos = CheckInputs(inputs, &info, base);
+  // In place, journaled (dataset/journal.h): until Finish commits, the file stays as it was.
+  internal::WriterCore core(base);
+  if (!options.provenance_json.empty()) core.set_provenance_json(options.provenance_json);
+  core.set_splits(options.splits);
+  CopyEpisodes(core, inputs, infos, info, info.zstd_level > 0 ? info.zstd_level : 3, options);
   core.Finish();
 }
 

@@ -146,24 +146,29 @@ bool StopRequested(const IngestOptions& o) {
 }
 
 // --update: the output's provenance, checked against this run's options.
-json UpdateBase(const IngestOptions& o) {
-  dataset::DatasetInfo info = dataset::ReadInfo(o.output);
+json UpdateBase(const IngestOptions& o, const std::string& base,
+               std::string* provenance_json = nullptr) {
+  dataset::DatasetInfo info = dataset::ReadInfo(base);
+  if (provenance_json) *provenance_json = info.provenance_json;
+  const std::string flag = o.update ? "--update" : "--since";
   json prov = json::parse(info.provenance_json, nullptr, false);
   if (prov.is_discarded() || !prov.is_object() || !prov.contains("inputs") ||
       !prov["inputs"].is_array() || !prov.contains("options"))
-    throw std::invalid_argument(o.output + ": its provenance lists no inputs and options (it was "
-                                "not written by d3p ingest), so --update cannot tell what it "
+    throw std::invalid_argument(base + ": its provenance lists no inputs and options (it was "
+                                "not written by d3p ingest), so " + flag + " cannot tell what it "
                                 "holds; write a new file, or d3p merge it with one");
+  if (prov.contains("shard"))
+    throw std::invalid_argument(base + ": is one shard of a set; " + flag + " needs the merged "
+                                "conversion (d3p merge of the shards)");
   json want = OptionsObject(o), have = prov["options"];
   for (auto it = want.begin(); it != want.end(); ++it) {
     if (it.key() == "shard") continue;  // a merged shard set is one conversion
     if (!have.contains(it.key()) || have[it.key()] != it.value())
       throw std::invalid_argument(
-          o.output + ": was converted with " + it.key() + " = " +
+          base + ": was converted with " + it.key() + " = " +
           (have.contains(it.key()) ? have[it.key()].dump() : std::string("(unset)")) +
-          ", this run has " + it.value().dump() +
-          "; --update appends with the file's own options: give the same ones, or write a "
-          "new file");
+          ", this run has " + it.value().dump() + "; " + flag +
+          " appends with the file's own options: give the same ones, or write a new file");
   }
   return prov;
 }
@@ -353,9 +358,16 @@ IngestReport Ingest(const IngestOptions& o) {
   if (o.image_size < 0) throw std::invalid_argument("ingest: --image-size must be >= 0");
   if (o.update && o.shard_count > 1)
     throw std::invalid_argument(
-        "ingest: --update with --shard: a shard's block moves when inputs are added; update the "
-        "merged file instead (d3p merge of the shards, then d3p ingest ... --update on it)");
+        "ingest: --update with --shard: a shard's block moves when inputs are added; convert "
+        "the new inputs as a shard set with --since MERGED -o SHARD_I, then d3p merge --into "
+        "MERGED SHARD_0 ... (docs/ingest_recordings.md)");
+  if (o.update && !o.since.empty())
+    throw std::invalid_argument("ingest: --update and --since: give one (--update appends to "
+                                "OUT, --since writes the new inputs to a file of their own)");
   RefuseOutputAmongInputs(o.output, o.inputs);
+  if (!o.since.empty() && base::SameFile(o.since, o.output))
+    throw std::invalid_argument(o.output + ": --since names the output itself; use --update to "
+                                "append to it");
 
   IngestReport report;
   // --update: which inputs are new. `to_convert` is what this run converts; `update_fp` their
@@ -365,11 +377,20 @@ IngestReport Ingest(const IngestOptions& o) {
   json base_prov;
   bool appending = false;  // the output exists: episodes go to it in place
   std::optional<RunLock> run_lock;
-  if (o.update) {
-    run_lock.emplace(o.output);
+  json since;  // --since: which conversion this one continues
+  if (o.update || !o.since.empty()) {
     std::error_code ec;
-    appending = std::filesystem::exists(o.output, ec);
-    if (appending) base_prov = UpdateBase(o);
+    if (o.update) {
+      run_lock.emplace(o.output);
+      appending = std::filesystem::exists(o.output, ec);
+      if (appending) base_prov = UpdateBase(o, o.output);
+    } else {
+      std::string base_json;
+      base_prov = UpdateBase(o, o.since, &base_json);
+      since = {{"path", o.since},
+               {"episodes", base_prov.contains("episodes") ? base_prov["episodes"].size() : 0},
+               {"provenance_sha256", internal::Sha256Hex(base_json.data(), base_json.size())}};
+    }
     std::vector<std::future<json>> fps;
     for (const std::string& input : o.inputs)
       fps.push_back(std::async(std::launch::async, [input] {
@@ -383,7 +404,7 @@ IngestReport Ingest(const IngestOptions& o) {
     for (size_t i = 0; i < fps.size(); ++i) {
       json fp = fps[i].get();
       bool known = false;
-      if (appending)
+      if (appending || !since.is_null())
         for (const json& have : base_prov["inputs"]) known = known || SameInput(have, fp);
       if (known) {
         ++report.inputs_up_to_date;
@@ -392,7 +413,10 @@ IngestReport Ingest(const IngestOptions& o) {
       to_convert.push_back(o.inputs[i]);
       update_fp.push_back(fp);
     }
-    if (to_convert.empty()) return report;  // up to date
+    if (to_convert.empty()) {  // up to date
+      report.wrote = o.update;
+      return report;
+    }
   }
   std::vector<std::unique_ptr<Source>> sources;
   std::vector<std::string> formats;
@@ -443,10 +467,20 @@ IngestReport Ingest(const IngestOptions& o) {
     if (internal::InputOwner(first_work[j], work_count[j], j, listed, o.shard_count) ==
         o.shard_index)
       owned.push_back(static_cast<int>(j));
-  if (!o.update)
+  if (!o.since.empty())  // hashed already, to tell what is new
+    for (int j : owned)
+      fingerprints.push_back(std::async(std::launch::deferred,
+                                        [fp = update_fp[opened_input[j]]] { return fp; }));
+  else if (!o.update)
     for (int j : owned)
       fingerprints.push_back(std::async(std::launch::async, InputFingerprint, opened[j]));
   if (o.shard_count > 1) {
+    if (shard_first == shard_end && !work.empty() && !since.is_null()) {
+      // A sharded update with fewer new episodes than shards: this block is empty, and the
+      // merge knows it from the set's record (no file to write).
+      report.wrote = false;
+      return report;
+    }
     if (shard_first == shard_end && !work.empty())
       throw std::runtime_error(o.output + ": shard " + std::to_string(o.shard_index) + "/" +
                                std::to_string(o.shard_count) + " has no episodes: the inputs " +
@@ -745,6 +779,7 @@ IngestReport Ingest(const IngestOptions& o) {
   json prov = {{"tool", "d3p ingest"},   {"version", dataset::Version()},
                {"inputs", inputs},       {"episodes", episodes},
                {"skipped", skipped},     {"options", OptionsObject(o)}};
+  if (!since.is_null()) prov["since"] = since;
   if (o.shard_count > 1) {
     std::vector<std::string> split_order;
     for (const auto& sp : splits) split_order.push_back(sp.first);

@@ -72,6 +72,11 @@ struct IngestOptions {
   // converted and the next --update converts it. The options must equal the file's. When
   // `output` does not exist, the first input creates it and the rest are appended.
   bool update = false;
+  // Sharded updates (docs/ingest_recordings.md, "A folder that grows, on a cluster"): convert,
+  // into a new file (with --shard, a shard of a set), only the inputs not in this earlier
+  // conversion (by path, size and sha256, its options required); `d3p merge --into SINCE`
+  // appends the file or the set to it. Not with update.
+  std::string since;
   dataset::ProgressFn progress;          // episodes done / total
   // When set and it becomes true (a signal handler's flag), Ingest stops between inputs, between
   // episodes and between the messages of a recording, removes the partial output and throws
@@ -110,7 +115,9 @@ struct EpisodeReport {
 
 struct IngestReport {
   std::vector<EpisodeReport> episodes;  // written (by this run), in order
-  int64_t inputs_up_to_date = 0;        // --update: inputs already in the output, not converted
+  int64_t inputs_up_to_date = 0;        // --update, --since: inputs already in it, not converted
+  bool wrote = true;                    // false: --since found nothing to convert in this
+                                        //   run's block, and no output was written
   std::vector<Issue> issues;            // every defect seen, skipped episodes included
   int64_t skipped = 0;                  // episodes skipped (non-strict mode)
 };
@@ -164,6 +171,14 @@ bool IsShard(const std::string& path);
 // from different conversions (other inputs, options or d3p version).
 void MergeShards(const std::vector<std::string>& shards, const std::string& output,
                  const dataset::MergeOptions& options = {});
+// Appends, in place and atomically, a conversion made with `since` = `base` (one file, or the
+// shards of one --since --shard set, whose empty blocks wrote no file) to `base`: the episodes
+// of the inputs that were new to it, with base's provenance extended by their inputs, episodes
+// and skipped entries, as `d3p ingest ... --update` on base would have. Refuses a base that
+// changed since (its provenance's sha256 is recorded by --since), an incomplete set, or files not
+// written by --since.
+void MergeInto(const std::vector<std::string>& converted, const std::string& base,
+               const dataset::MergeOptions& options = {});
 
 // JSON text of a report (for --report FILE.json).
 std::string ReportJson(const IngestReport& report);

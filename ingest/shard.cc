@@ -11,7 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "dataset/merge.h"
 #include "ingest/ingest.h"
+#include "ingest/source.h"
 
 namespace d3p::ingest {
 namespace internal {
@@ -70,8 +72,18 @@ json CommonOptions(const json& prov) {
 
 bool IsShard(const std::string& path) { return !ShardProvenance(dataset::ReadInfo(path)).is_null(); }
 
-void MergeShards(const std::vector<std::string>& paths, const std::string& output,
-                 const dataset::MergeOptions& options) {
+namespace {
+
+// A complete shard set, checked, in shard order, with the unsharded conversion's provenance
+// and splits. `sharded_update`: shards of a --since conversion, whose empty blocks wrote no file
+// (missing indices are accepted when their block is empty).
+struct ShardSet {
+  std::vector<std::string> ordered;
+  json prov;
+  std::vector<std::pair<std::string, std::vector<int64_t>>> splits;
+};
+
+ShardSet BuildSet(const std::vector<std::string>& paths, bool sharded_update) {
   if (paths.empty()) throw std::invalid_argument("merge: no shards given");
   std::vector<Shard> shards;
   for (const std::string& p : paths) {
@@ -101,14 +113,19 @@ void MergeShards(const std::vector<std::string>& paths, const std::string& outpu
                                     " and " + s.path);
     }
     std::string missing;
-    for (int i = 0; i < count; ++i)
-      if (!by_index.count(i)) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    const size_t listed_all = shards.front().shard.at("listed").get<size_t>();
+    for (int i = 0; i < count; ++i) {
+      if (by_index.count(i)) continue;
+      auto [a, b] = internal::ShardRange(listed_all, i, count);
+      if (sharded_update && a == b) continue;  // an empty block: no file was written
+      missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    }
     if (!missing.empty())
       throw std::invalid_argument("incomplete shard set: " + std::to_string(shards.size()) +
                                   " of " + std::to_string(count) + " shards given, missing " +
                                   missing + " (of 0.." + std::to_string(count - 1) + ")");
 
-    const Shard& s0 = *by_index.at(0);
+    const Shard& s0 = *by_index.begin()->second;
     const size_t listed = s0.shard.at("listed").get<size_t>();
     const json opened = s0.shard.at("opened");
     const size_t common = s0.shard.at("common_skipped").get<size_t>();
@@ -127,6 +144,8 @@ void MergeShards(const std::vector<std::string>& paths, const std::string& outpu
                                      " come from different conversions: " + what + " differ");
       };
       if (s.prov.at("version") != s0.prov.at("version")) throw differs("d3p versions");
+      if (s.prov.value("since", json()) != s0.prov.value("since", json()))
+        throw differs("--since bases");
       if (CommonOptions(s.prov) != CommonOptions(s0.prov)) throw differs("ingest options");
       if (s.shard.at("opened") != opened || s.shard.at("listed").get<size_t>() != listed)
         throw differs("input lists");
@@ -172,25 +191,88 @@ void MergeShards(const std::vector<std::string>& paths, const std::string& outpu
       offset += static_cast<int64_t>(s.info.episodes.size());
       ordered.push_back(s.path);
     }
-    for (size_t id = 0; id < inputs.size(); ++id)
-      if (inputs[id].is_null())
-        throw std::invalid_argument("no shard fingerprinted input " + opened[id].dump() +
-                                    " (damaged shard records)");
 
-    json prov = s0.prov;
-    prov.erase("shard");
-    prov["options"]["shard"] = {0, 1};
-    prov["inputs"] = inputs;
-    prov["episodes"] = episodes;
-    prov["skipped"] = skipped;
-    dataset::MergeOptions mo = options;
-    mo.provenance_json = prov.dump();
-    mo.splits = splits;
-    dataset::Merge(ordered, output, mo);
+    // Every opened input is fingerprinted by the one shard that owns it.
+    json kept = json::array();
+    for (size_t id = 0; id < inputs.size(); ++id) {
+      if (!inputs[id].is_null()) {
+        kept.push_back(inputs[id]);
+        continue;
+      }
+      throw std::invalid_argument("no shard fingerprinted input " + opened[id].dump() +
+                                  (sharded_update ? " (is a shard missing?)"
+                                                  : " (damaged shard records)"));
+    }
+    ShardSet set;
+    set.prov = s0.prov;
+    set.prov.erase("shard");
+    set.prov["options"]["shard"] = {0, 1};
+    set.prov["inputs"] = kept;
+    set.prov["episodes"] = episodes;
+    set.prov["skipped"] = skipped;
+    set.ordered = ordered;
+    set.splits = splits;
+    return set;
   } catch (const json::exception& e) {
     throw std::invalid_argument("merge: damaged shard record among the inputs: " +
                                 std::string(e.what()));
   }
+}
+
+}  // namespace
+
+void MergeShards(const std::vector<std::string>& paths, const std::string& output,
+                 const dataset::MergeOptions& options) {
+  ShardSet set = BuildSet(paths, /*sharded_update=*/false);
+  dataset::MergeOptions mo = options;
+  mo.provenance_json = set.prov.dump();
+  mo.splits = set.splits;
+  dataset::Merge(set.ordered, output, mo);
+}
+
+void MergeInto(const std::vector<std::string>& paths, const std::string& base,
+               const dataset::MergeOptions& options) {
+  if (paths.empty()) throw std::invalid_argument("merge --into: nothing to append");
+  // The new conversion: one --since file, or a --since shard set.
+  json prov;
+  std::vector<std::string> ordered;
+  bool shards = false;
+  for (const std::string& p : paths) shards = shards || IsShard(p);
+  if (shards) {
+    ShardSet set = BuildSet(paths, /*sharded_update=*/true);
+    prov = set.prov;
+    ordered = set.ordered;
+  } else {
+    if (paths.size() != 1)
+      throw std::invalid_argument("merge --into: give one file written by d3p ingest --since, "
+                                  "or the shards of one such conversion");
+    dataset::DatasetInfo info = dataset::ReadInfo(paths[0]);
+    prov = json::parse(info.provenance_json, nullptr, false);
+    ordered = paths;
+  }
+  if (!prov.is_object() || !prov.contains("since") || !prov["since"].is_object())
+    throw std::invalid_argument(paths[0] + ": not written by d3p ingest --since " + base +
+                                "; merge --into appends a conversion of the inputs new to " +
+                                base + " (for other files: d3p merge " + base + " ... -o NEW)");
+  const dataset::DatasetInfo info = dataset::ReadInfo(base);
+  const std::string sha = internal::Sha256Hex(info.provenance_json.data(),
+                                              info.provenance_json.size());
+  if (prov["since"].value("provenance_sha256", "") != sha)
+    throw std::invalid_argument(
+        base + ": has changed since " + paths[0] + " was converted --since it (it then held " +
+        prov["since"].value("episodes", json(0)).dump() + " episodes of its provenance, now " +
+        std::to_string(info.episodes.size()) + "); convert the new inputs again with --since " +
+        base);
+  json result = json::parse(info.provenance_json);
+  for (const char* key : {"inputs", "episodes", "skipped"}) {
+    if (!result.contains(key)) result[key] = json::array();
+    for (const json& x : prov.value(key, json::array())) result[key].push_back(x);
+  }
+  result["version"] = dataset::Version();
+  dataset::MergeOptions mo = options;
+  mo.provenance_json = result.dump();
+  mo.splits = {};
+  dataset::MergeInto(base, ordered, mo);
 }
 
 }  // namespace d3p::ingest

@@ -29,6 +29,10 @@ INPUT_LIST=${D3P_INPUT_LIST:-inputs.txt}     # recordings / sim files, one path 
 SHARDS=${D3P_SHARDS:-shards}                 # folder for shard_I.h5 (shared file system)
 INGEST_ARGS=${D3P_INGEST_ARGS:-}             # the same flags as the unsharded run, e.g.
                                              #   "--map map.yaml --rate 10 --image-size 128"
+SINCE=${D3P_SINCE:-}                         # a sharded update: the merged dataset to grow;
+                                             #   only inputs not in it are converted (blocks
+                                             #   may be empty: no shard file), and merge.sbatch
+                                             #   appends the set to it (d3p merge --into)
 # ------------------------------------------------------
 
 I=${SLURM_ARRAY_TASK_ID:?run me as an array job (sbatch --array=0-N-1)}
@@ -42,4 +46,4 @@ echo "d3p-ingest: shard $I/$N of ${#inputs[@]} inputs on $(hostname)"
 # Jobs: decode on every CPU Slurm gave this task.
 # shellcheck disable=SC2086
 "$D3P" ingest "${inputs[@]}" -o "$SHARDS/shard_$I.h5" --shard "$I/$N" \
-  --jobs "${SLURM_CPUS_PER_TASK:-1}" $INGEST_ARGS
+  --jobs "${SLURM_CPUS_PER_TASK:-1}" ${SINCE:+--since "$SINCE"} $INGEST_ARGS

@@ -16,11 +16,20 @@ D3P=${D3P:-d3p}                 # the d3p binary
 SHARDS=${D3P_SHARDS:-shards}    # where the array wrote shard_I.h5
 OUT=${D3P_OUT:-all.h5}          # the merged dataset (written atomically)
 KEEP_SHARDS=${D3P_KEEP_SHARDS:-1}  # 0: delete the shards once the merge succeeded
+SINCE=${D3P_SINCE:-}            # a sharded update (ingest_array.sbatch's D3P_SINCE): append the
+                                #   shards to this dataset in place instead of writing OUT
 # ------------------------------------------------------
 
 shopt -s nullglob
 shards=("$SHARDS"/shard_*.h5)
-(( ${#shards[@]} )) || { echo "d3p-merge: no $SHARDS/shard_*.h5" >&2; exit 1; }
-"$D3P" merge "${shards[@]}" -o "$OUT"
+if [[ -n $SINCE ]]; then
+  # Every block empty: nothing was new, SINCE is up to date.
+  (( ${#shards[@]} )) || { echo "d3p-merge: no new inputs: $SINCE is up to date"; exit 0; }
+  "$D3P" merge "${shards[@]}" --into "$SINCE"
+  OUT=$SINCE
+else
+  (( ${#shards[@]} )) || { echo "d3p-merge: no $SHARDS/shard_*.h5" >&2; exit 1; }
+  "$D3P" merge "${shards[@]}" -o "$OUT"
+fi
 "$D3P" validate "$OUT" --skip-images
 if [[ $KEEP_SHARDS == 0 ]]; then rm -f "${shards[@]}"; fi

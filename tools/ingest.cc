@@ -40,6 +40,11 @@ void AddIngestCommand(CLI::App& app) {
                 "sha256 in its provenance), in input order, each committed in place on its own; "
                 "after a kill, the same command finishes the work (no input twice, none missing). "
                 "The options must be the file's own");
+  cmd->add_option("--since", o->in.since,
+                  "MERGED: convert only the inputs not in this earlier conversion (by path, size "
+                  "and sha256; its options required) into -o, a file of their own; with --shard "
+                  "I/N, one shard of a set whose every block may be empty. `d3p merge --into "
+                  "MERGED` then appends the file or the set: a sharded --update");
   cmd->add_option("--report", o->report, "write the ingest report (rates, drops, skew) as JSON");
   cmd->add_flag("--json", o->json, "print the report as JSON");
   cmd->callback([o, cmd] {
@@ -82,6 +87,14 @@ void AddIngestCommand(CLI::App& app) {
                 << i.message << "\n";
     if (o->json) {
       std::cout << ingest::ReportJson(report) << "\n";
+    } else if (!report.wrote) {
+      std::cout << in.output << ": not written: nothing new to convert"
+                << (in.shard_count > 1 ? " in block " + std::to_string(in.shard_index) + "/" +
+                                             std::to_string(in.shard_count)
+                                       : std::string())
+                << " (" << report.inputs_up_to_date << " input"
+                << (report.inputs_up_to_date == 1 ? "" : "s") << " already in " << in.since
+                << ")\n";
     } else {
       dataset::DatasetInfo info = dataset::ReadInfo(in.output);
       if (in.update)

@@ -39,3 +39,8 @@ add_test(NAME ingest_update
                  $<TARGET_FILE:ingest_write_teleop> ${CMAKE_BINARY_DIR}/ingest-update
                  ${CMAKE_BINARY_DIR}/hdf5-plugins)
 set_tests_properties(ingest_update PROPERTIES LABELS ingest TIMEOUT 600)
+add_test(NAME ingest_sharded_update
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sharded_update_test.sh $<TARGET_FILE:d3p>
+                 $<TARGET_FILE:ingest_write_teleop> ${CMAKE_BINARY_DIR}/ingest-sharded-update
+                 ${CMAKE_BINARY_DIR}/hdf5-plugins)
+set_tests_properties(ingest_sharded_update PROPERTIES LABELS ingest TIMEOUT 300)

@@ -126,7 +126,7 @@ fi
 
 echo "== 6. --update with --shard is refused with the way to do it"
 "$d3p" ingest "${all[@]}" -o sh.h5 --update --shard 0/2 "${map[@]}" > sh.out 2> sh.err
-[ $? = 1 ] && grep -q "update the merged file instead" sh.err || fail "--update --shard: $(cat sh.err)"
+[ $? = 1 ] && grep -q "a shard.s block moves when inputs are added; convert the new inputs as a shard set with --since" sh.err || fail "--update --shard: $(cat sh.err)"
 
 if [ "$fails" -gt 0 ]; then echo "$fails failure(s)"; exit 1; fi
 echo "ingest --update: all checks passed"
