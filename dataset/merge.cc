@@ -170,15 +170,8 @@ void Merge(const std::vector<std::string>& inputs, const std::string& out,
   }
   std::vector<DatasetInfo> infos = CheckInputs(inputs, nullptr, "");
   const DatasetInfo& first = infos.front();
-  WriterOptions wo;
-  wo.fps = first.fps;
-  wo.horizon = first.horizon;
-  wo.chunk = first.chunk;
-  wo.pad_mode = first.pad_mode;
-  wo.zstd_level = first.zstd_level > 0 ? first.zstd_level : 3;
+  WriterOptions wo = internal::FileOptions(first);
   wo.threads = options.threads;
-  wo.action_kind = first.action_kind;
-  wo.joint_names = first.joint_names;
   std::ostringstream prov;
   prov << "{\"merged_from\": [";
   for (size_t i = 0; i < inputs.size(); ++i)
@@ -207,7 +200,7 @@ void MergeInto(const std::string& base, const std::vector<std::string>& inputs,
   internal::WriterCore core(base);
   if (!options.provenance_json.empty()) core.set_provenance_json(options.provenance_json);
   core.set_splits(options.splits);
-  CopyEpisodes(core, inputs, infos, info, info.zstd_level > 0 ? info.zstd_level : 3, options);
+  CopyEpisodes(core, inputs, infos, info, core.options().zstd_level, options);
   core.Finish();
 }
 

@@ -78,6 +78,18 @@ void CheckName(const std::string& what, const std::string& name) {
                                 "' must be 1-64 characters of [A-Za-z0-9_.-]");
 }
 
+WriterOptions FileOptions(const DatasetInfo& info) {
+  WriterOptions o;
+  o.fps = info.fps;
+  o.horizon = info.horizon;
+  o.chunk = info.chunk;
+  o.pad_mode = info.pad_mode;
+  o.zstd_level = info.zstd_level > 0 ? info.zstd_level : 3;
+  o.action_kind = info.action_kind;
+  o.joint_names = info.joint_names;
+  return o;
+}
+
 WriterCore::WriterCore(const std::string& path, const WriterOptions& options)
     : path_(path), partial_(path + ".partial"), options_(options) {
   if (options.fps <= 0 || !std::isfinite(options.fps))
@@ -105,13 +117,7 @@ WriterCore::WriterCore(const std::string& path)
     file_.Close();
     throw;
   }
-  options_.fps = info.fps;
-  options_.horizon = info.horizon;
-  options_.chunk = info.chunk;
-  options_.pad_mode = info.pad_mode;
-  options_.zstd_level = info.zstd_level > 0 ? info.zstd_level : 3;
-  options_.action_kind = info.action_kind;
-  options_.joint_names = info.joint_names;
+  options_ = FileOptions(info);
   options_.provenance_json = info.provenance_json;
   created_by_ = Version();
   cameras_ = info.cameras;
@@ -124,6 +130,7 @@ WriterCore::WriterCore(const std::string& path)
 }
 
 WriterCore::~WriterCore() {
+  chunk_sets_.clear();  // before the file closes
   if (finished_) return;
   if (in_place_) {
     // Give up the append: the driver commits nothing and cuts what was appended.
@@ -360,12 +367,12 @@ void WriterCore::AddRows(const std::vector<float>& qpos, const std::vector<float
 
 void WriterCore::WriteChunk(int camera, int64_t frame, const std::vector<uint8_t>& zstd) {
   Lock lock;
-  const std::string name = kImages + cameras_[camera].name;
-  Handle d = OpenDataset(file_, name);
+  if (chunk_sets_.empty())
+    for (const CameraInfo& cam : cameras_) chunk_sets_.push_back(OpenDataset(file_, kImages + cam.name));
   hsize_t offset[4] = {hsize_t(num_frames_ + frame), 0, 0, 0};
-  if (H5Dwrite_chunk(d, H5P_DEFAULT, 0, offset, zstd.size(), zstd.data()) < 0)
-    Fail(partial_, name, "chunk write failed at frame " + std::to_string(num_frames_ + frame) +
-                             DriverWhy());
+  if (H5Dwrite_chunk(chunk_sets_[camera], H5P_DEFAULT, 0, offset, zstd.size(), zstd.data()) < 0)
+    Fail(partial_, kImages + cameras_[camera].name,
+         "chunk write failed at frame " + std::to_string(num_frames_ + frame) + DriverWhy());
 }
 
 void WriterCore::AddCompressed(const CompressedEpisode& e) {
@@ -377,6 +384,7 @@ void WriterCore::AddCompressed(const CompressedEpisode& e) {
   // chunks are written in too, so both give the same bytes (schemas/dataset_v1.md).
   for (int64_t i = 0; i < t; ++i)
     for (size_t c = 0; c < cameras_.size(); ++c) WriteChunk(static_cast<int>(c), i, e.chunks[c][i]);
+  chunk_sets_.clear();
   AddRows(e.qpos, e.action, e.timestamp_ns, t, e.source, e.success);
 }
 
@@ -479,6 +487,7 @@ void WriterCore::EndStream() {
 }
 
 void WriterCore::ClearStream() {
+  chunk_sets_.clear();
   streaming_ = false;
   stream_ = Episode();
   stream_got_.clear();

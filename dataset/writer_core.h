@@ -16,6 +16,10 @@ namespace d3p::dataset::internal {
 // (H5Dwrite_chunk's input).
 std::vector<uint8_t> ZstdCompress(const uint8_t* data, size_t size, int level);
 
+// The writer options a file was written with (fps, h, l, pad mode, zstd level, action kind,
+// joint names): what appending to it, or merging it, keeps.
+WriterOptions FileOptions(const DatasetInfo& info);
+
 // One episode whose image frames are already zstd-compressed chunks.
 struct CompressedEpisode {
   int64_t num_frames = 0;
@@ -76,7 +80,8 @@ class WriterCore {
   void AddRows(const std::vector<float>& qpos, const std::vector<float>& action,
                const std::vector<int64_t>& timestamp_ns, int64_t t, const std::string& source,
                int8_t success);
-  // One stored chunk: frame `frame` of the episode being added, camera `camera`.
+  // One stored chunk: frame `frame` of the episode being added, camera `camera`. The image
+  // datasets stay open (chunk_sets_) until the episode is added or dropped.
   void WriteChunk(int camera, int64_t frame, const std::vector<uint8_t>& zstd);
   void ClearStream();
   // Sets every image dataset's frame count to `frames`.
@@ -100,6 +105,7 @@ class WriterCore {
   int action_dim_ = 0;
   int64_t num_frames_ = 0;
   std::vector<EpisodeInfo> episodes_;
+  std::vector<Handle> chunk_sets_;  // [camera] while an episode's chunks are written
   bool streaming_ = false;
   Episode stream_;                           // the begun episode, without images
   std::vector<std::vector<bool>> stream_got_;  // [camera][frame]: given
