@@ -29,12 +29,7 @@ using testing::MakeEpisode;
 using testing::SmallOptions;
 using testing::TempDir;
 
-std::string Bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::Bytes;
 
 ino_t Inode(const std::string& path) {
   struct stat st;

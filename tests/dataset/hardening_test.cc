@@ -21,10 +21,7 @@ namespace {
 
 using testing::MakeEpisode;
 
-std::string Bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
+using testing::Bytes;
 
 std::string ErrorOf(const std::function<void()>& fn) {
   try {

@@ -68,10 +68,7 @@ TEST(Merge, RefusesIncompatibleInputsSayingWhatDiffers) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out.h5"));
 }
 
-std::string Bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
+using testing::Bytes;
 
 TEST(Merge, PiecesWithTheWholeProvenanceAndSplitsGiveTheWholeFileBytes) {
   testing::TempDir dir;

@@ -57,12 +57,7 @@ void Stream(Writer& w, const Episode& e, uint64_t seed) {
   w.EndEpisode();
 }
 
-std::string Bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::Bytes;
 
 // What a reader of the two files can tell apart: tables, rows, index, stats, stored chunks.
 void ExpectSameDataset(const std::string& a, const std::string& b) {

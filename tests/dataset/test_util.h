@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "dataset/dataset.h"
@@ -51,6 +53,12 @@ inline Episode MakeEpisode(int64_t t_len, int salt, int h = 6, int w = 5, int ca
     e.timestamp_ns.push_back(1000000 * salt + t * 100000000LL);
   }
   return e;
+}
+
+// The whole content of a file (empty if it cannot be read): byte-for-byte comparisons.
+inline std::string Bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
 inline WriterOptions SmallOptions(int h = 2, int l = 4) {
