@@ -9,6 +9,7 @@ d3p=$1 src=$2 fixtures=$3 work=$4
 eval "$("$src/slurm/local.sh" env)"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAILED: $*"; for f in "$work"/*.log; do echo "== $f"; cat "$f"; done; exit 1; }
+source "$src/tests/cluster/slurm_lib.sh"  # queued, wait_gone
 
 /usr/bin/python3 "$fixtures" robomimic a.hdf5 || exit 1
 /usr/bin/python3 "$fixtures" robomimic b.hdf5 || exit 1
@@ -23,11 +24,8 @@ jobs=$(D3P=$d3p D3P_INPUT_LIST=$work/inputs.txt D3P_SHARDS=$work/shards D3P_INGE
 echo "$jobs"
 array=$(sed -E 's/^ingest array job ([0-9]+).*/\1/' <<<"$jobs")
 merge=$(sed -E 's/.*merge job ([0-9]+).*/\1/' <<<"$jobs")
-for _ in $(seq 600); do
-  [[ -z $(squeue -h -j "$array,$merge" 2>/dev/null) ]] && break
-  sleep 0.2
-done
-[[ -z $(squeue -h -j "$array,$merge" 2>/dev/null) ]] || { scancel "$array" "$merge"; fail "jobs still queued after 120 s"; }
+wait_gone "$array" 120
+wait_gone "$merge" 120
 state=$(scontrol show job "$merge" | grep -oE 'JobState=[A-Z_]+')
 [[ $state == JobState=COMPLETED ]] || fail "merge job $merge ended $state"
 grep -q "shard 0/2" d3p-ingest-"$array"_0.log || fail "task 0 did not run shard 0/2"

@@ -13,7 +13,7 @@ mode=$1 d3p=$2 src=$3 work=$4
 eval "$("$src/slurm/local.sh" env)"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAILED: $*"; for f in "$work"/*.log; do echo "== $f"; tail -40 "$f"; done; exit 1; }
-source "$src/tests/cluster/slurm_lib.sh"  # wait_gone
+source "$src/tests/cluster/slurm_lib.sh"  # queued, wait_gone
 # log_steps RUN: the step of every row of RUN/log.jsonl, space-separated
 log_steps() {
   /usr/bin/python3 -c "import json, sys
@@ -48,17 +48,19 @@ case $mode in
           "$src/slurm/train.sbatch") || fail "sbatch"
     for _ in $(seq 600); do
       [[ -f run/checkpoint.pt ]] && break
-      [[ -z $(squeue -h -j "$job" 2>/dev/null) ]] && fail "job $job ended before a checkpoint"
+      queued "$job" || fail "job $job ended before a checkpoint"
       sleep 0.2
     done
     [[ -f run/checkpoint.pt ]] || { scancel "$job"; fail "no checkpoint after 120 s"; }
     scontrol requeue "$job" || fail "scontrol requeue"
-    # Slurm holds a requeued job about 2 minutes (Reason=BeginTime); release it now.
+    # Slurm holds a requeued job about 2 minutes (Reason=BeginTime); release it in 2 s. Not
+    # at once: a launch within the second of the requeue is refused ("Job credential
+    # revoked") and the task ends for good, exit 1.
     for _ in $(seq 100); do
       squeue -h -j "$job" -o %T 2>/dev/null | grep -q PENDING && break
       sleep 0.2
     done
-    scontrol update jobid="$job" starttime=now || fail "scontrol update starttime"
+    scontrol update jobid="$job" starttime=now+2 || fail "scontrol update starttime"
     wait_gone "$job" 240
     log=train-requeue-$job.log
     state=$(scontrol show job "$job" | grep -oE 'JobState=[A-Z_]+')

@@ -4,14 +4,14 @@
 # report job with afterany; both cells write cell.json, the report job writes report.json
 # and report.md; a second --slurm submission of the finished study submits the report alone;
 # a cell task requeued mid-training (`scontrol requeue`) saves on SIGTERM and its next run
-# resumes from that checkpoint (every log row once).
+# resumes from that checkpoint (every log row once); the report job waits for it.
 #   study_slurm_test.sh D3P SOURCE_DIR WORKDIR
 set -uo pipefail
 d3p=$1 src=$2 work=$3
 eval "$("$src/slurm/local.sh" env)"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAILED: $*"; for f in "$work"/out/slurm/*.log; do echo "== $f"; tail -20 "$f"; done; exit 1; }
-source "$src/tests/cluster/slurm_lib.sh"  # wait_gone
+source "$src/tests/cluster/slurm_lib.sh"  # queued, wait_gone
 cat > s.yaml <<'EOF2'
 name: slurm_two
 systems:
@@ -59,17 +59,24 @@ EOF2
 rq_array=$(sed -n 1p rq_ids.txt) rq_report=$(sed -n 2p rq_ids.txt)
 for _ in $(seq 1500); do
   compgen -G "rq/runs/*/run/checkpoint.pt" > /dev/null && break
-  [[ -z $(squeue -h -j "$rq_array" 2>/dev/null) ]] && fail "array $rq_array ended before a checkpoint"
+  queued "$rq_array" || fail "array $rq_array ended before a checkpoint"
   sleep 0.2
 done
 scontrol requeue "${rq_array}_0" || fail "scontrol requeue"
-# Slurm holds a requeued job about 2 minutes (Reason=BeginTime); release it now.
+# Slurm holds a requeued job about 2 minutes (Reason=BeginTime); release it in 2 s. Not
+# at once: a launch within the second of the requeue is refused ("Job credential
+# revoked") and the task ends for good, exit 1.
 for _ in $(seq 100); do
   squeue -h -j "${rq_array}_0" -o %T 2>/dev/null | grep -q PENDING && break
   sleep 0.2
 done
-scontrol update jobid="${rq_array}_0" starttime=now || fail "scontrol update starttime"
+scontrol update jobid="${rq_array}_0" starttime=now+2 || fail "scontrol update starttime"
 wait_gone "$rq_report" 400
+/usr/bin/python3 -c "
+import json
+r = json.load(open('rq/report.json'))
+assert r['progress']['done'] == 1, r['progress']
+" || fail "the report job did not wait for the requeued cell: $(cat rq/slurm/report-*.log)"
 log=$(ls rq/slurm/cell-"$rq_array"_0.log)
 grep -q "restart 1" "$log" || fail "the requeued task did not run again: $(tail -5 "$log")"
 grep -q "resuming" "$log" || fail "the requeued cell did not resume: $(tail -5 "$log")"
