@@ -408,6 +408,7 @@ ExportResult ExportBundle(const ExportOptions& o) {
   if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
     throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
   internal::LoadedRun run = internal::LoadRun(o.run);
+  if (o.onnx) internal::CheckOnnxExportable(run.config);
   const bool student = !run.config.student_down_dims.empty();
   const std::string teacher = run.config.teacher;
   internal::StudentAsBundle(&run);  // a D3P-CM run: the student as the bundle's UNet

@@ -83,5 +83,8 @@ Policy MakePolicy(LoadedBundle bundle, const PolicyOptions& options);
 // f_u) and of one denoiser call (x [B, l, Da], k [B] int64, cond [B, C] -> eps [B, l, Da]),
 // opset 17, weights as initializers. Writes DIR/encoder.onnx and DIR/denoiser.onnx.
 std::vector<std::string> WriteOnnx(const LoadedBundle& bundle, const std::string& dir);
+// Throws std::invalid_argument for a run whose graphs WriteOnnx cannot write (the LSTM
+// condition); WriteOnnx checks it first, ExportBundle before it writes anything.
+void CheckOnnxExportable(const train::TrainConfig& config);
 
 }  // namespace d3p::export_::internal

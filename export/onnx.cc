@@ -288,8 +288,17 @@ std::map<std::string, torch::Tensor> Weights(model::Policy& model) {
 
 }  // namespace
 
+void CheckOnnxExportable(const train::TrainConfig& c) {
+  if (c.visual_condition == model::VisualCondition::kLstm && c.branches != model::Branches::kFused)
+    throw std::invalid_argument("--onnx: the run's visual condition is an LSTM over " +
+                                std::to_string(c.lstm_frames) +
+                                " frames (the LSTM ablation), which has no ONNX graph yet; "
+                                "export it without --onnx (d3p infer and d3p sim eval run it)");
+}
+
 std::vector<std::string> WriteOnnx(const LoadedBundle& b, const std::string& dir) {
   const train::TrainConfig& c = b.config;
+  CheckOnnxExportable(c);
   auto model = b.model;
   const auto w = Weights(model);
   const std::string dq = std::to_string(b.info.qpos_dim), s = std::to_string(c.image_size);

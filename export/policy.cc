@@ -3,6 +3,7 @@
 #include <torch/cuda.h>
 
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <stdexcept>
 
@@ -24,6 +25,11 @@ struct Policy::Impl {
   int horizon = 0, window = 0, order = 0;
   bool first = true;
   std::vector<float> last_row;   // [Da] raw last row of the previous plan
+  // The LSTM condition (model::UsesHistory): z [1, Z] of this episode's queries, oldest first,
+  // the last (lstm_frames - 1) * history_every of them; a query every h steps, so an earlier
+  // frame lstm_stride steps back is the query history_every = lstm_stride / h queries back.
+  std::deque<torch::Tensor> past_z;
+  int history_every = 0;
 };
 
 namespace {
@@ -119,6 +125,15 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   if (p->window > 1 && (p->order < 0 || p->order >= p->window))
     throw std::invalid_argument("smooth_order " + std::to_string(p->order) + " must be in [0, " +
                                 std::to_string(p->window) + ")");
+  const model::ModelConfig& mc = b.model->config;
+  if (model::UsesHistory(mc) && p->sampled.front() == 0) {
+    if (mc.lstm_stride % p->horizon != 0)
+      throw std::invalid_argument(
+          "horizon " + std::to_string(p->horizon) + ": the bundle's LSTM condition reads frames " +
+          std::to_string(mc.lstm_stride) + " steps apart and the runtime sees a frame per query, "
+          "so the horizon must divide " + std::to_string(mc.lstm_stride));
+    p->history_every = mc.lstm_stride / p->horizon;
+  }
   p->b = std::move(b);
   if (p->b.model->parameters().front().device() != p->device) p->b.model->to(p->device);
   p->b.model->eval();
@@ -151,6 +166,7 @@ void Policy::Reset() {
   impl_->aggregator->Reset();
   impl_->first = true;
   impl_->last_row.clear();
+  impl_->past_z.clear();
   impl_->gen = at::make_generator<at::CPUGeneratorImpl>(impl_->o.seed);
 }
 
@@ -190,7 +206,21 @@ ActResult Policy::Act(const Observation& obs) {
   if (need_visual && !quirk) {
     torch::Tensor f_u;
     if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
-    visual = model->VisualCondition(z, f_u);
+    torch::Tensor z_past;
+    if (p.history_every > 0) {
+      // Frame t - k stride is the query k * history_every back; before the episode's first
+      // query, that first query's frame (training pads the same way, with frame 0).
+      const int frames = model->config.lstm_frames;
+      std::vector<torch::Tensor> seq;
+      for (int k = frames - 1; k >= 1; --k) {
+        const size_t back = size_t(k) * p.history_every;
+        seq.push_back(p.past_z.empty()          ? z
+                      : back <= p.past_z.size() ? p.past_z[p.past_z.size() - back]
+                                                : p.past_z.front());
+      }
+      z_past = torch::stack(seq, 1);  // [1, F - 1, Z]
+    }
+    visual = model->VisualCondition(z, f_u, z_past);
   }
   const auto t2 = now();
   if (need_fused || (need_visual && quirk)) {
@@ -246,6 +276,11 @@ ActResult Policy::Act(const Observation& obs) {
   }
   p.first = false;
   p.last_row.assign(r.actions.end() - da, r.actions.end());
+  if (p.history_every > 0) {
+    p.past_z.push_back(z);
+    const size_t keep = size_t(model->config.lstm_frames - 1) * p.history_every;
+    while (p.past_z.size() > keep) p.past_z.pop_front();
+  }
   r.branch.resize(l);
   for (int c = 0; c < l; ++c) r.branch[c] = p.sampled[plan.branch[c]];
   r.age = plan.age;

@@ -13,7 +13,9 @@ const base::EnumName<Branches> kBranches[] = {
 const base::EnumName<FusedCondition> kFused[] = {
     {FusedCondition::kAttention, "attention"}, {FusedCondition::kConcat, "concat"}};
 const base::EnumName<VisualCondition> kVisual[] = {
-    {VisualCondition::kLatent, "latent"}, {VisualCondition::kFeatures, "features"}};
+    {VisualCondition::kLatent, "latent"},
+    {VisualCondition::kFeatures, "features"},
+    {VisualCondition::kLstm, "lstm"}};
 const base::EnumName<SwitchMode> kSwitchMode[] = {{SwitchMode::kBernoulli, "bernoulli"},
                                                           {SwitchMode::kBoth, "both"}};
 const base::EnumName<SwitchPer> kSwitchPer[] = {{SwitchPer::kSample, "sample"},
@@ -43,6 +45,11 @@ Device ParseDevice(const std::string& n) { return base::ParseName(n, "device", k
 const char* Name(Prediction v) { return base::NameOf(v, kPrediction); }
 Prediction ParsePrediction(const std::string& n) {
   return base::ParseName(n, "prediction", kPrediction);
+}
+
+bool UsesHistory(const ModelConfig& c) {
+  return c.visual_condition == VisualCondition::kLstm && !c.lstm_authors && c.lstm_frames > 1 &&
+         c.branches != Branches::kFused;
 }
 
 }  // namespace d3p::model

@@ -16,8 +16,10 @@ namespace d3p::model {
 enum class Branches { kDual, kFused, kVisual };
 // The fused condition f_f: attention = the authors' 2-token gate, concat = [z, q].
 enum class FusedCondition { kAttention, kConcat };
-// The visual condition: latent = f_u = L_psi(z), features = z itself.
-enum class VisualCondition { kLatent, kFeatures };
+// The visual condition: latent = f_u = L_psi(z), features = z itself, lstm = the last hidden
+// state of an LSTM over z of lstm_frames frames lstm_stride apart ending at t (the "DKO
+// replaced by LSTM" ablation, the authors' D3P_LSTM).
+enum class VisualCondition { kLatent, kFeatures, kLstm };
 // The switch: bernoulli = one branch per sample (or batch), both = both branches, 0.5 each.
 enum class SwitchMode { kBernoulli, kBoth };
 // The switch is drawn per sample, or once per batch half (the authors' code).
@@ -86,6 +88,11 @@ struct ModelConfig {
   double ddpm_weight_now = 0.5;               // L_ddpm(t)
   double ddpm_weight_ahead = 0.5;             // L_ddpm(t+h)
   double recon_weight = 0.0;                  // > 0: image-reconstruction loss (ablation)
+  // --- the LSTM ablation (visual_condition lstm; docs/train.md "LSTM ablation") ---
+  int lstm_frames = 8;      // frames of the sequence: t - (lstm_frames-1) lstm_stride, ..., t
+  int lstm_stride = 4;      // frames between two of them; before the episode start: frame 0
+  int lstm_hidden = 64;     // LSTM(Z -> lstm_hidden, one layer): the visual condition's width
+  bool lstm_authors = false;  // the authors' bug: the frame at t fed lstm_frames times
   // --- consistency distillation (D3P-CM; reference §6.6, docs/distill.md) ---
   Prediction prediction = Prediction::kEpsilon;  // what `unet` predicts (bundles of a student: sample)
   // Non-empty: a distillation run. A fresh ConditionalUnet1D `student` with these down_dims
@@ -101,6 +108,11 @@ struct ModelConfig {
   // instead of the sampling timesteps.
   bool cm_authors = false;
 };
+
+// Whether the visual condition reads earlier frames: visual_condition lstm with lstm_frames > 1,
+// not lstm_authors, and a visual branch. Training batches then carry them (TensorBatch::history)
+// and the runtime keeps the features of past queries.
+bool UsesHistory(const ModelConfig& c);
 
 // The diffusion noise schedule (diffusers DDPMScheduler, squaredcos_cap_v2), closed form.
 struct NoiseSchedule {

@@ -132,8 +132,22 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
                                                 : clean);
   torch::Tensor z = z_all.slice(0, 0, 2 * b);  // clean features, [2B, Z]
   torch::Tensor q = Halves(batch.qpos), a = Halves(batch.action), keep = 1 - Halves(batch.pad);
-  torch::Tensor f_u;
+  torch::Tensor f_u, z_past;
   if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
+  if (model->UsesHistory()) {
+    // The earlier frames of both halves through the same encoders: [2B, F - 1, Z].
+    if (!batch.history.defined() || batch.history.dim() != 7 ||
+        batch.history.size(2) != c.lstm_frames - 1)
+      throw std::invalid_argument("lstm condition: the batch has no history of " +
+                                  std::to_string(c.lstm_frames - 1) + " earlier frames");
+    auto h = Halves(batch.history);  // [2B, F - 1, V, 3, S, S]
+    auto sizes = h.sizes().vec();
+    const int64_t past = sizes[1];
+    sizes.erase(sizes.begin());
+    sizes[0] = 2 * b * past;
+    z_past = model->EncodeImages(h.reshape(sizes)).reshape({2 * b, past, -1});
+  }
+  auto visual_condition = [&] { return model->VisualCondition(z, f_u, z_past); };
 
   Losses out;
   // --- L_ddpm on both halves, with the switch ---
@@ -141,14 +155,14 @@ Losses ComputeLosses(Policy& model, const TensorBatch& batch, const Draws& draws
   if (c.branches == Branches::kFused) {
     cond = model->Fuse(z, q);
   } else if (c.branches == Branches::kVisual) {
-    cond = model->VisualCondition(z, f_u);
+    cond = visual_condition();
   } else if (c.switch_mode == SwitchMode::kBoth) {
-    cond = torch::cat({model->VisualCondition(z, f_u), model->Fuse(z, q)});
+    cond = torch::cat({visual_condition(), model->Fuse(z, q)});
     goal = torch::cat({a, a});
     mask = torch::cat({keep, keep});
   } else {
     auto s = draws.select.to(dev).unsqueeze(1);
-    cond = s * model->VisualCondition(z, f_u) + (1 - s) * model->Fuse(z, q);
+    cond = s * visual_condition() + (1 - s) * model->Fuse(z, q);
   }
   auto k = draws.k.to(dev), eps = draws.noise.to(dev);
   auto ab = alphas_cumprod.index_select(0, k).reshape({-1, 1, 1});

@@ -124,8 +124,14 @@ struct PolicyImpl : torch::nn::Module {
   torch::Tensor Fuse(const torch::Tensor& z, const torch::Tensor& qpos);
   // Latent action f_u = L_psi(z).
   torch::Tensor Latent(const torch::Tensor& z);
-  // Condition of the visual branch: f_u or z.
-  torch::Tensor VisualCondition(const torch::Tensor& z, const torch::Tensor& f_u);
+  // Condition of the visual branch: f_u, z, or (visual_condition lstm) the LSTM's last hidden
+  // state over [z_past, z]: z_past [N, lstm_frames - 1, Z] the earlier frames' features, oldest
+  // first (unused with lstm_authors: z is fed lstm_frames times). Throws
+  // std::invalid_argument when the LSTM condition gets no z_past of that shape.
+  torch::Tensor VisualCondition(const torch::Tensor& z, const torch::Tensor& f_u,
+                                const torch::Tensor& z_past = {});
+  // model::UsesHistory(config): the visual condition reads earlier frames.
+  bool UsesHistory() const;
   // One denoiser call: eps_hat [B, l, Da].
   torch::Tensor Denoise(const torch::Tensor& x, const torch::Tensor& k, const torch::Tensor& cond);
 
@@ -136,6 +142,7 @@ struct PolicyImpl : torch::nn::Module {
   torch::nn::Linear K{nullptr}, V{nullptr};
   ResidualMlp latent_policy{nullptr}, regress_header{nullptr}, action_header{nullptr};
   Unet1d unet{nullptr};
+  torch::nn::LSTM lstm{nullptr};  // visual_condition lstm only
   std::vector<Decoder> decoders;
   // Distillation runs only (config.student_down_dims): the consistency student, x0 prediction.
   Unet1d student{nullptr};
@@ -164,6 +171,9 @@ struct TensorBatch {
   torch::Tensor qpos;        // [B, 2, Dq]
   torch::Tensor action;      // [B, 2, l, Da]
   torch::Tensor pad;         // [B, 2, l] float, 1 = past the episode end
+  // The LSTM condition's earlier frames of each half, oldest first: [B, 2, F - 1, V, 3, S, S]
+  // with F = lstm_frames (undefined unless the model UsesHistory()).
+  torch::Tensor history;
 };
 
 // The random draws of one loss evaluation, made on CPU from (seed, step) so that resume and

@@ -268,8 +268,13 @@ PolicyImpl::PolicyImpl(const ModelConfig& c, int dq, int da)
   }
   if (c.branches == Branches::kFused)
     cond_dim = c.fused_condition == FusedCondition::kConcat ? z_dim + dq : c.fused_dim;
+  else if (c.visual_condition == model::VisualCondition::kLstm)
+    cond_dim = c.lstm_hidden;
   else
     cond_dim = c.visual_condition == model::VisualCondition::kLatent ? c.latent_dim : z_dim;
+  if (visual && c.visual_condition == model::VisualCondition::kLstm)
+    lstm = register_module(
+        "lstm", nn::LSTM(nn::LSTMOptions(z_dim, c.lstm_hidden).num_layers(1).batch_first(true)));
   if (c.branches == Branches::kDual && cond_dim != c.fused_dim)
     throw std::invalid_argument("config key 'fused_dim': both branches share one UNet, so "
                                 "fused_dim must equal the visual condition width " +
@@ -303,8 +308,27 @@ torch::Tensor PolicyImpl::Fuse(const torch::Tensor& z, const torch::Tensor& q) {
 
 torch::Tensor PolicyImpl::Latent(const torch::Tensor& z) { return latent_policy(z); }
 
-torch::Tensor PolicyImpl::VisualCondition(const torch::Tensor& z, const torch::Tensor& f_u) {
-  return config.visual_condition == model::VisualCondition::kLatent ? f_u : z;
+bool PolicyImpl::UsesHistory() const { return model::UsesHistory(config); }
+
+torch::Tensor PolicyImpl::VisualCondition(const torch::Tensor& z, const torch::Tensor& f_u,
+                                          const torch::Tensor& z_past) {
+  if (config.visual_condition != model::VisualCondition::kLstm)
+    return config.visual_condition == model::VisualCondition::kLatent ? f_u : z;
+  const int64_t n = z.size(0), frames = config.lstm_frames;
+  torch::Tensor seq;
+  if (!UsesHistory()) {
+    seq = z.unsqueeze(1).expand({n, frames, z.size(1)});  // the authors': frame t, F times
+  } else {
+    if (!z_past.defined() || z_past.dim() != 3 || z_past.size(0) != n ||
+        z_past.size(1) != frames - 1 || z_past.size(2) != z.size(1))
+      throw std::invalid_argument(
+          "lstm condition: needs the features of the " + std::to_string(frames - 1) +
+          " earlier frames, [" + std::to_string(n) + ", " + std::to_string(frames - 1) + ", " +
+          std::to_string(z.size(1)) + "]");
+    seq = torch::cat({z_past, z.unsqueeze(1)}, 1);
+  }
+  auto out = std::get<0>(lstm->forward(seq));  // [N, F, lstm_hidden]
+  return out.select(1, frames - 1);
 }
 
 torch::Tensor PolicyImpl::Denoise(const torch::Tensor& x, const torch::Tensor& k,

@@ -3,8 +3,8 @@
 # branches trained on every sample: no_switch), and D3P with the 'rp. Aggr.' rule (the
 # lower-loss chunk of each query instead of the authors' aggregation), which shares D3P's
 # training run; and D3P-CM, the consistency-model student distilled from each D3P run (3 sampling
-# steps instead of 30; `d3p distill`). The paper's LSTM row is not here yet: d3p has no LSTM
-# system.
+# steps instead of 30; `d3p distill`), and D3P with DKO replaced by an LSTM over 8 frames 4
+# apart (lstm; docs/train.md "LSTM ablation").
 #   d3p study run studies/table3.yaml -o studies-out/table3 --jobs 2      (or --slurm)
 name: table3
 systems:
@@ -14,7 +14,7 @@ systems:
   - {name: no_switch, label: "w/o switch", preset: no_switch}
   - {name: rp_aggr, label: "rp. Aggr.", preset: paper, eval: {aggregation: lowest_loss}}
   - {name: d3p_cm, label: "D3P-CM", preset: cm, distill: d3p}
-  # The paper's "DKO replaced by LSTM" row needs an LSTM system, which d3p does not have yet.
+  - {name: lstm, label: "rp. DKO w/ LSTM", preset: lstm}
 tasks: [push_button, open_drawer]
 train_seeds: [0, 1, 2]
 demos: [80]

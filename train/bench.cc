@@ -39,6 +39,8 @@ model::TensorBatch RandomBatch(const TrainConfig& c, int dq, int da, int l,
   batch.qpos = torch::randn({b, 2, dq}).to(dev) * 0.3;
   batch.action = torch::randn({b, 2, l, da}).to(dev) * 0.3;
   batch.pad = torch::zeros({b, 2, l}).to(dev);
+  if (model::UsesHistory(c))
+    batch.history = torch::rand({b, 2, c.lstm_frames - 1, v, 3, s, s}).to(dev);
   return batch;
 }
 

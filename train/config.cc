@@ -156,7 +156,8 @@ const std::vector<Field>& Fields() {
       Enum("fused_condition", &model::ModelConfig::fused_condition,
            {model::FusedCondition::kAttention, model::FusedCondition::kConcat}),
       Enum("visual_condition", &model::ModelConfig::visual_condition,
-           {model::VisualCondition::kLatent, model::VisualCondition::kFeatures}),
+           {model::VisualCondition::kLatent, model::VisualCondition::kFeatures,
+            model::VisualCondition::kLstm}),
       Enum("switch_mode", &model::ModelConfig::switch_mode,
            {model::SwitchMode::kBernoulli, model::SwitchMode::kBoth}),
       Enum("switch_per", &model::ModelConfig::switch_per,
@@ -170,6 +171,10 @@ const std::vector<Field>& Fields() {
       Dbl("ddpm_weight_now", &TrainConfig::ddpm_weight_now),
       Dbl("ddpm_weight_ahead", &TrainConfig::ddpm_weight_ahead),
       Dbl("recon_weight", &TrainConfig::recon_weight),
+      Int("lstm_frames", &TrainConfig::lstm_frames),
+      Int("lstm_stride", &TrainConfig::lstm_stride),
+      Int("lstm_hidden", &TrainConfig::lstm_hidden),
+      Bool("lstm_authors", &TrainConfig::lstm_authors),
       Enum("prediction", &model::ModelConfig::prediction,
            {model::Prediction::kEpsilon, model::Prediction::kSample}),
       List<int>("student_down_dims", &TrainConfig::student_down_dims, "a list of integers"),
@@ -225,7 +230,7 @@ void NonNegative(const std::string& key, double v) {
 constexpr double kMaxImageSize = 1024, kMaxBatchSize = 4096, kMaxDiffusionSteps = 10000,
                  kMaxSteps = 1e9, kMaxWidth = 8192, kMaxBlocks = 64, kMaxKernel = 63,
                  kMaxDim = 1024, kMaxWorkers = 256, kMaxPrefetch = 1024,
-                 kMaxLocality = 1024;
+                 kMaxLocality = 1024, kMaxLstmFrames = 64;
 constexpr size_t kMaxCameras = 16, kMaxLevels = 8;
 
 void AtMost(const std::string& key, double v, double most) {
@@ -477,6 +482,26 @@ void ValidateConfig(const TrainConfig& c) {
   if (c.branches == Branches::kDual && c.fused_condition == model::FusedCondition::kConcat)
     throw std::invalid_argument("config key 'fused_condition': 'concat' has another width than "
                                 "the visual condition; use it with branches 'fused'");
+  // The LSTM ablation.
+  if (c.visual_condition == model::VisualCondition::kLstm) {
+    Positive("lstm_frames", c.lstm_frames);
+    Positive("lstm_stride", c.lstm_stride);
+    Positive("lstm_hidden", c.lstm_hidden);
+    AtMost("lstm_frames", c.lstm_frames, kMaxLstmFrames);
+    AtMost("lstm_stride", c.lstm_stride, kMaxLstmFrames);
+    AtMost("lstm_hidden", c.lstm_hidden, kMaxWidth);
+    if (c.branches == Branches::kFused)
+      throw std::invalid_argument("config key 'visual_condition': 'lstm' conditions the visual "
+                                  "branch, which branches 'fused' does not have");
+    if (c.branches == Branches::kDual && c.fused_dim != c.lstm_hidden)
+      throw std::invalid_argument("config key 'fused_dim': both branches share one UNet, so "
+                                  "fused_dim must equal lstm_hidden (" +
+                                  std::to_string(c.lstm_hidden) + ")");
+    if (!c.student_down_dims.empty())
+      throw std::invalid_argument("config key 'visual_condition': distilling a teacher with the "
+                                  "'lstm' visual condition is not supported (the student is "
+                                  "trained on single frames); distill a D3P teacher");
+  }
   // Consistency distillation (docs/distill.md).
   Positive("cm_solver_steps", c.cm_solver_steps);
   Positive("consistency_steps", c.consistency_steps);

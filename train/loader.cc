@@ -147,7 +147,8 @@ DataSource OpenData(const TrainConfig& c) {
   }
   src.qpos_norm = MakeNormalizer(info.qpos_stats, c.norm_guard);
   src.action_norm = MakeNormalizer(info.action_stats, c.norm_guard);
-  src.shape = {int(c.cameras.size()), c.image_size, info.qpos_dim, info.action_dim, info.chunk};
+  src.shape = {int(c.cameras.size()), c.image_size, info.qpos_dim, info.action_dim, info.chunk,
+               model::UsesHistory(c) ? c.lstm_frames - 1 : 0};
   src.fingerprint = dataset::Fingerprint(info);
   return src;
 }
@@ -165,12 +166,19 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
   out->qpos.assign(size_t(b) * 2 * sh.qpos_dim, 0.f);
   out->action.assign(size_t(b) * 2 * l * sh.action_dim, 0.f);
   out->pad.assign(size_t(b) * 2 * l, 0.f);
+  const int past = sh.history;
+  out->history.assign(size_t(b) * 2 * past * v * img, 0.f);
   augment::AugmentOptions ao;
   ao.seed = Mix(c.seed ^ 0xA5A5A5A5ULL);
   ao.clip = c.augment_clip;
   ao.share = c.augment_share;
   dataset::Window w;
   std::vector<std::vector<uint8_t>> resized(2 * v);
+  std::vector<uint8_t> raw, rz_past;
+  auto to_chw = [s](const std::vector<uint8_t>& hwc, float* dst) {
+    for (int y = 0; y < s * s; ++y)
+      for (int ch = 0; ch < 3; ++ch) dst[size_t(ch) * s * s + y] = hwc[size_t(y) * 3 + ch] / 255.f;
+  };
   std::vector<float> aug_tmp(augment ? size_t(v) * 2 * img : 0);
   const auto& cams = reader.info().cameras;
   for (int i = 0; i < b; ++i) {
@@ -181,9 +189,21 @@ void BuildBatch(const DataSource& src, const dataset::Reader& reader, const Trai
         const int ci = src.camera_index[vi];
         auto& rz = resized[2 * vi + half];
         Resize(sm.images[ci], cams[ci].height, cams[ci].width, s, &rz);
-        float* dst = &out->images[((size_t(i) * 2 + half) * v + vi) * img];
-        for (int y = 0; y < s * s; ++y)
-          for (int ch = 0; ch < 3; ++ch) dst[size_t(ch) * s * s + y] = rz[size_t(y) * 3 + ch] / 255.f;
+        to_chw(rz, &out->images[((size_t(i) * 2 + half) * v + vi) * img]);
+      }
+      // The LSTM condition's earlier frames: step - k stride, clamped to the episode's start.
+      const int64_t episode_start = reader.windows()[windows[i]] - w.t;
+      const int64_t step = w.t + (half == 0 ? 0 : reader.horizon());
+      for (int j = 0; j < past; ++j) {
+        const int64_t back = int64_t(past - j) * c.lstm_stride;
+        const int64_t frame = episode_start + std::max<int64_t>(step - back, 0);
+        for (int vi = 0; vi < v; ++vi) {
+          const int ci = src.camera_index[vi];
+          reader.ReadImage(ci, frame, &raw);
+          Resize(raw, cams[ci].height, cams[ci].width, s, &rz_past);
+          to_chw(rz_past,
+                 &out->history[(((size_t(i) * 2 + half) * past + j) * v + vi) * img]);
+        }
       }
       float* q = &out->qpos[(size_t(i) * 2 + half) * sh.qpos_dim];
       for (int d = 0; d < sh.qpos_dim; ++d)

@@ -29,6 +29,10 @@ struct HostBatch {
   std::vector<float> qpos;       // [B, 2, Dq] normalised
   std::vector<float> action;     // [B, 2, l, Da] normalised (raw zero padding normalised)
   std::vector<float> pad;        // [B, 2, l] 1 past the episode end
+  // model::UsesHistory(config) only: the earlier frames of each half, oldest first,
+  // [B, 2, F - 1, V, 3, S, S] in [0, 1] (F = lstm_frames): the frame of each half's step
+  // minus k lstm_stride for k = F-1 .. 1, the episode's first frame where that is before it.
+  std::vector<float> history;
   std::vector<int64_t> windows;  // [B] window ids in the reader
   // Data-parallel view: this rank's B samples are [offset, offset + B) of the step's global
   // batch of global_b samples, which starts at sample cursor `cursor` (samples drawn so far).
@@ -39,6 +43,7 @@ struct HostBatch {
 // The shapes every batch has.
 struct BatchShape {
   int views = 0, size = 0, qpos_dim = 0, action_dim = 0, chunk = 0;
+  int history = 0;  // earlier frames per half (lstm_frames - 1 with the LSTM condition, else 0)
 };
 
 // Opens the dataset for a config and checks it: cameras present, dims as configured, split

@@ -34,6 +34,8 @@ model::TensorBatch ToDevice(const HostBatch& h, const BatchShape& s, const torch
   t.qpos = ToTensor(h.qpos, {b, 2, s.qpos_dim}, dev);
   t.action = ToTensor(h.action, {b, 2, s.chunk, s.action_dim}, dev);
   t.pad = ToTensor(h.pad, {b, 2, s.chunk}, dev);
+  if (s.history > 0)
+    t.history = ToTensor(h.history, {b, 2, s.history, s.views, 3, s.size, s.size}, dev);
   return t;
 }
 

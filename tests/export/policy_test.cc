@@ -298,3 +298,94 @@ TEST(Policy, BadObservationsAreClearErrorsAndChangeNothing) {
 
 }  // namespace
 }  // namespace d3p::export_
+
+namespace d3p::export_ {
+namespace {
+
+// The LSTM ablation's bundle: a tiny_lstm run of 3 steps on the fixture's data.
+std::string LstmBundle() {
+  static const std::string bundle = [] {
+    const std::string dir = testing::TempDir("lstm");
+    train::TrainConfig c = testing::TinyConfig(testing::Fixture() + "/data.h5", dir + "/run");
+    const train::TrainConfig tiny = c;
+    c = train::LoadPreset("tiny_lstm");
+    c.data = tiny.data;
+    c.out = tiny.out;
+    c.steps = tiny.steps;
+    c.batch_size = tiny.batch_size;
+    c.workers = tiny.workers;
+    c.threads = tiny.threads;
+    c.log_every = tiny.log_every;
+    c.checkpoint_every = c.val_every = 1000;
+    c.warmup_steps = 1;
+    train::Train(c, false);
+    ExportOptions eo;
+    eo.run = dir + "/run";
+    eo.out = dir + "/bundle";
+    ExportBundle(eo);
+    return eo.out;
+  }();
+  return bundle;
+}
+
+TEST(LstmPolicy, TheVisualChunkReadsThePastQueriesAndResetForgetsThem) {
+  const std::string bundle = LstmBundle();
+  const dataset::Reader& r = Get().reader;
+  PolicyOptions o;
+  o.seed = 5;
+  Policy a(bundle, o), b(bundle, o);
+  ASSERT_EQ(a.info().system, "dual");
+  const int l = a.info().chunk, da = a.info().action_dim;
+  // a sees frames 0, 4, 8, 12 (the episode as it runs), b sees frame 0 three times, then 12:
+  // the same noise draws and the same current frame at the fourth query, another past.
+  ActResult ra, rb;
+  for (int64_t f : {0, 4, 8, 12}) ra = a.Act(testing::ObservationAt(r, f));
+  for (int64_t f : {0, 0, 0, 12}) rb = b.Act(testing::ObservationAt(r, f));
+  ASSERT_EQ(ra.chunks.size(), size_t(2) * l * da);
+  const std::vector<float> va(ra.chunks.begin(), ra.chunks.begin() + l * da),
+      vb(rb.chunks.begin(), rb.chunks.begin() + l * da),
+      fa(ra.chunks.begin() + l * da, ra.chunks.end()), fb(rb.chunks.begin() + l * da, rb.chunks.end());
+  EXPECT_NE(va, vb);  // the visual (LSTM) chunk saw another past
+  EXPECT_EQ(fa, fb);  // the fused chunk reads the current frame only
+  // Deterministic, and Reset forgets the past: b after Reset replays a exactly.
+  b.Reset();
+  ActResult rc;
+  for (int64_t f : {0, 4, 8, 12}) rc = b.Act(testing::ObservationAt(r, f));
+  EXPECT_EQ(rc.chunks, ra.chunks);
+  EXPECT_EQ(rc.actions, ra.actions);
+}
+
+TEST(LstmPolicy, HorizonMustDivideTheStrideAndOnnxIsRefused) {
+  const std::string bundle = LstmBundle();
+  PolicyOptions o;
+  o.horizon = 3;  // the frames are 4 steps apart
+  try {
+    Policy p(bundle, o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("must divide 4"), std::string::npos) << e.what();
+  }
+  o.horizon = 2;  // every second query
+  Policy p(bundle, o);
+  EXPECT_EQ(p.Act(testing::ObservationAt(Get().reader, 0)).horizon, 2);
+  o.horizon = 3;
+  o.branches = BranchChoice::kFused;  // no LSTM in the fused branch: any horizon
+  EXPECT_NO_THROW({
+    Policy fused(bundle, o);
+    (void)fused;
+  });
+  ExportOptions eo;
+  eo.run = std::filesystem::path(bundle).parent_path().string() + "/run";
+  eo.out = std::filesystem::path(bundle).parent_path().string() + "/onnx_bundle";
+  eo.onnx = true;
+  try {
+    ExportBundle(eo);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("LSTM"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(eo.out));
+}
+
+}  // namespace
+}  // namespace d3p::export_

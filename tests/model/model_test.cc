@@ -92,8 +92,11 @@ TEST(Model, KoopmanMatricesTrainOnlyWhenAsked) {
 
 TEST(Model, EveryTinySystemRuns) {
   for (const char* name : {"tiny", "tiny_dp_star", "tiny_dp_minus", "tiny_no_dko",
-                           "tiny_no_switch", "tiny_recon"}) {
+                           "tiny_no_switch", "tiny_recon", "tiny_lstm"}) {
     Fixture f(LoadPreset(name));
+    if (UsesHistory(f.c))
+      f.batch.history = torch::rand({2, 2, f.c.lstm_frames - 1, 2, 3, f.c.image_size,
+                                     f.c.image_size});
     Losses l = f.Run();
     EXPECT_TRUE(std::isfinite(l.total.item<double>())) << name;
   }
@@ -101,6 +104,59 @@ TEST(Model, EveryTinySystemRuns) {
   bool has = false;
   for (auto& [n, v] : f.Run().terms) has |= n == "recon";
   EXPECT_TRUE(has);
+}
+
+// The LSTM ablation: the visual condition reads the earlier frames, the authors' bug does not,
+// and the loss trains the LSTM and, through it, the encoders on the earlier frames too.
+TEST(Model, LstmConditionReadsTheEarlierFrames) {
+  // torch's nn.LSTM(128, 64): 4 gates x 64 x (128 + 64) weights + 2 x 4 x 64 biases.
+  EXPECT_EQ(Part(train::CountParameters(LoadPreset("lstm")), "lstm"), 49664);
+  TrainConfig c = LoadPreset("tiny_lstm");
+  ASSERT_TRUE(UsesHistory(c));
+  Fixture f(c);
+  const int64_t z_dim = f.model->z_dim, frames = c.lstm_frames;
+  EXPECT_EQ(f.model->cond_dim, c.lstm_hidden);
+  auto z = torch::randn({2, z_dim});
+  auto past = torch::randn({2, frames - 1, z_dim});
+  torch::NoGradGuard ng;
+  auto a = f.model->VisualCondition(z, {}, past);
+  ASSERT_EQ(a.sizes(), (std::vector<int64_t>{2, c.lstm_hidden}));
+  EXPECT_FALSE(torch::allclose(a, f.model->VisualCondition(z, {}, past * 0.5)));
+  // The same sequence through torch's LSTM module directly: the last output step.
+  auto seq = torch::cat({past, z.unsqueeze(1)}, 1);
+  auto direct = std::get<0>(f.model->lstm->forward(seq)).select(1, frames - 1);
+  EXPECT_TRUE(torch::allclose(a, direct));
+  EXPECT_THROW(f.model->VisualCondition(z, {}), std::invalid_argument);
+  EXPECT_THROW(f.model->VisualCondition(z, {}, past.slice(1, 1)), std::invalid_argument);
+  // The authors' bug: the frame at t lstm_frames times, whatever the past.
+  TrainConfig ca = c;
+  ca.lstm_authors = true;
+  EXPECT_FALSE(UsesHistory(ca));
+  Fixture fa(ca);
+  auto b1 = fa.model->VisualCondition(z, {});
+  auto rep = std::get<0>(fa.model->lstm->forward(z.unsqueeze(1).expand({2, frames, z_dim})));
+  EXPECT_TRUE(torch::allclose(b1, rep.select(1, frames - 1)));
+}
+
+TEST(Model, LstmLossNeedsAndTrainsOnTheHistory) {
+  TrainConfig c = LoadPreset("tiny_lstm");
+  c.switch_prob = 1.0;  // every sample on the visual branch
+  Fixture f(c);
+  EXPECT_THROW(f.Run(), std::invalid_argument);  // no history in the batch
+  const int s = c.image_size;
+  f.batch.history = torch::rand({2, 2, c.lstm_frames - 1, 2, 3, s, s});
+  Losses l = f.Run();
+  EXPECT_TRUE(std::isfinite(l.total.item<double>()));
+  for (const auto& item : f.model->lstm->named_parameters()) {
+    const torch::Tensor& p = item.value();
+    ASSERT_TRUE(p.grad().defined()) << item.key();
+    EXPECT_GT(p.grad().abs().sum().item<double>(), 0) << item.key();
+  }
+  for (const auto& [name, v] : l.terms) EXPECT_NE(name, "dko_kvp");  // DKO replaced
+  // The earlier frames matter to the loss.
+  const double before = l.total.item<double>();
+  f.batch.history = torch::rand({2, 2, c.lstm_frames - 1, 2, 3, s, s});
+  EXPECT_NE(f.Run().total.item<double>(), before);
 }
 
 TEST(Model, ViewsStartIdentical) {

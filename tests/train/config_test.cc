@@ -24,7 +24,7 @@ std::string ErrorOf(const std::function<void()>& f) {
 TEST(Config, PresetsLoadAndValidate) {
   for (const char* name : {"paper", "authors", "tiny", "dp_star", "dp_minus", "no_dko",
                            "no_switch", "recon", "tiny_dp_star", "tiny_dp_minus", "tiny_no_dko",
-                           "tiny_no_switch", "tiny_recon"}) {
+                           "tiny_no_switch", "tiny_recon", "lstm", "tiny_lstm"}) {
     TrainConfig c = LoadPreset(name);
     EXPECT_NO_THROW(ValidateConfig(c)) << name;
   }
@@ -66,10 +66,23 @@ TEST(Config, ErrorsNameKeyAndValue) {
   EXPECT_NE(e.find("unknown preset 'nope'"), std::string::npos) << e;
 }
 
+// Each (YAML, error) pair on PRESET: ApplyYaml + ValidateConfig fail with "config key ERROR".
+void ExpectConfigErrors(const std::string& preset,
+                        const std::vector<std::pair<std::string, std::string>>& cases) {
+  for (const auto& [yaml, key] : cases) {
+    TrainConfig c = LoadPreset(preset);
+    const std::string e = ErrorOf([&] {
+      ApplyYaml(yaml, "--set", &c);
+      ValidateConfig(c);
+    });
+    EXPECT_NE(e.find("config key " + key), std::string::npos) << yaml << ": " << e;
+  }
+}
+
 // Issue 21: `steps: -1`, `batch_size: -4` (the CLI's --steps/--batch-size land here) and
 // `image_size: 1000000` must be errors naming the key, never a default or terabytes.
 TEST(Config, BadAndHugeValuesNameTheKey) {
-  for (const auto& [yaml, key] : std::vector<std::pair<std::string, std::string>>{
+  ExpectConfigErrors("tiny", {
            {"steps: -1", "'steps'"},
            {"steps: 0", "'steps'"},
            {"batch_size: -4", "'batch_size'"},
@@ -81,17 +94,30 @@ TEST(Config, BadAndHugeValuesNameTheKey) {
            {"feature_dim: 1000000", "'feature_dim'"},
            {"latent_hidden: 1000000", "'latent_hidden'"},
            {"down_dims: [64, 1000000]", "'down_dims': must be <= 8192"},
-           {"time_embed_dim: 1000000", "'time_embed_dim'"}}) {
-    TrainConfig c = LoadPreset("tiny");
-    const std::string e = ErrorOf([&] {
-      ApplyYaml(yaml, "--set", &c);
-      ValidateConfig(c);
-    });
-    EXPECT_NE(e.find("config key " + key), std::string::npos) << yaml << ": " << e;
-  }
+           {"time_embed_dim: 1000000", "'time_embed_dim'"}});
   TrainConfig c = LoadPreset("tiny");
   ApplyYaml("image_size: 1024\nbatch_size: 4096\ndiffusion_steps: 1000", "--set", &c);
   EXPECT_NO_THROW(ValidateConfig(c));  // the bounds themselves are fine
+}
+
+TEST(Config, LstmKeysAreCheckedNamingTheKey) {
+  TrainConfig l = LoadPreset("lstm");
+  EXPECT_EQ(l.visual_condition, model::VisualCondition::kLstm);
+  EXPECT_FALSE(l.dko);
+  EXPECT_EQ(l.lstm_frames, 8);
+  EXPECT_EQ(l.lstm_stride, 4);
+  EXPECT_EQ(l.lstm_hidden, 64);
+  ExpectConfigErrors("tiny_lstm", {
+           {"lstm_frames: 0", "'lstm_frames'"},
+           {"lstm_frames: 1000", "'lstm_frames': must be <= 64"},
+           {"lstm_stride: -1", "'lstm_stride'"},
+           {"lstm_hidden: 32", "'fused_dim': both branches share one UNet, so fused_dim must "
+                               "equal lstm_hidden (32)"},
+           {"branches: fused", "'visual_condition': 'lstm' conditions the visual branch"},
+           {"student_down_dims: [32, 64]", "'visual_condition': distilling"}});
+  TrainConfig v = LoadPreset("tiny_lstm");
+  ApplyYaml("branches: visual\nlstm_hidden: 40", "--set", &v);  // one branch: any width
+  EXPECT_NO_THROW(ValidateConfig(v));
 }
 
 // Issue 21: a key given twice resolved silently (the first or the last won).

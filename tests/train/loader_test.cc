@@ -56,6 +56,62 @@ TEST(Loader, ResizesToModelInput) {
   EXPECT_TRUE(b.aug.empty());
 }
 
+// The LSTM ablation's earlier frames: frame step - k stride of the same episode, clamped to the
+// episode's first frame, each the `now` image of that frame's own window (read through
+// Reader::Read, not the ReadImage path the loader uses).
+TEST(Loader, LstmHistoryHoldsTheEarlierFrames) {
+  const std::string dir = testing::TempDir("lstm");
+  TrainConfig c = LoadPreset("tiny_lstm");
+  c.data = testing::MakeData(dir, 2);
+  DataSource src = OpenData(c);
+  const int past = c.lstm_frames - 1, stride = c.lstm_stride, s = 64, v = 2;
+  ASSERT_EQ(src.shape.history, past);
+  dataset::Reader reader(c.data);
+  const auto& starts = reader.windows();
+  const int64_t last = reader.num_windows() - 1;  // episode 1, its largest t
+  const std::vector<int64_t> ids = {last, 0, 5};
+  HostBatch b;
+  BuildBatch(src, *src.train, c, ids, 0, 0, false, &b);
+  const size_t img = size_t(3) * s * s;
+  ASSERT_EQ(b.history.size(), ids.size() * 2 * past * v * img);
+  int clamped = 0, inside = 0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const dataset::Window w = reader.Read(ids[i]);
+    const int64_t episode_start = starts[ids[i]] - w.t;
+    for (int half = 0; half < 2; ++half) {
+      const int64_t step = w.t + half * reader.horizon();
+      for (int j = 0; j < past; ++j) {
+        const int64_t want_t = step - int64_t(past - j) * stride;
+        (want_t < 0 ? clamped : inside)++;
+        const int64_t frame = episode_start + std::max<int64_t>(want_t, 0);
+        const auto at = std::find(starts.begin(), starts.end(), frame);
+        ASSERT_NE(at, starts.end()) << frame;
+        const dataset::Window other = reader.Read(int64_t(at - starts.begin()));
+        ASSERT_EQ(other.episode, w.episode);
+        for (int vi = 0; vi < v; ++vi) {
+          const auto& want = other.now.images[src.camera_index[vi]];
+          const float* got = &b.history[(((i * 2 + half) * past + j) * v + vi) * img];
+          for (int px : {0, 1000, 4095})
+            for (int ch = 0; ch < 3; ++ch)
+              ASSERT_FLOAT_EQ(got[size_t(ch) * s * s + px], want[size_t(px) * 3 + ch] / 255.f)
+                  << "window " << ids[i] << " half " << half << " k " << past - j;
+        }
+      }
+    }
+  }
+  EXPECT_GT(clamped, 0);  // the episode-start padding was exercised
+  EXPECT_GT(inside, 0);
+  // Frames of one episode differ, so a wrong frame would have shown.
+  EXPECT_NE(reader.Read(0).now.images[0], reader.Read(8).now.images[0]);
+  // The authors' bug reads no earlier frames.
+  c.lstm_authors = true;
+  DataSource authors = OpenData(c);
+  EXPECT_EQ(authors.shape.history, 0);
+  HostBatch a;
+  BuildBatch(authors, *authors.train, c, ids, 0, 0, false, &a);
+  EXPECT_TRUE(a.history.empty());
+}
+
 TEST(Loader, SamplerCoversEveryWindowOncePerEpoch) {
   std::multiset<int64_t> seen;
   for (int64_t step = 0; step < 4; ++step)  // 30 windows, batch 8: 4 batches, last has 6
