@@ -416,7 +416,8 @@ int RunLocal(const std::string& dir, const std::vector<Cell>& cells, std::vector
   int failed = 0;
   size_t next = 0;
   bool stopping = false;
-  while (next < pending.size() || !running.empty()) {
+  // Once stopping, the pending cells stay pending: wait for the running ones only.
+  while ((!stopping && next < pending.size()) || !running.empty()) {
     if (!stopping && signals.flag()->load()) {
       stopping = true;
       std::cerr << "study: stopping; running cells save a checkpoint and resume on the next run\n";
@@ -471,6 +472,8 @@ int RunLocal(const std::string& dir, const std::vector<Cell>& cells, std::vector
       }
       std::cerr << "study: [" << done + failed << "/" << total << "] done " << cell.id << ":" << res
                 << " (" << Fmt(secs) << " s)\n";
+    } else if (stopping && WIFEXITED(status) && WEXITSTATUS(status) == 130) {
+      std::cerr << "study: stopped " << cell.id << " (its checkpoint resumes on the next run)\n";
     } else {
       ++failed;
       std::string why = WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))

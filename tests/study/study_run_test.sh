@@ -70,6 +70,30 @@ assert r["running_cells"] == ["d3p-push_button-n3-s0"], r
 assert r["summary"] == "0/2 cells done, 1 running", r
 EOF
 
+# ---- `study run` stopped by SIGTERM with a cell still pending: the running cell saves, the run
+# exits 130 at once (it used to wait for the pending cells forever), and a stop is no FAILED
+"$d3p" study run two.yaml -o out --jobs 1 --threads 1 > run0.txt 2> run0.err &
+pid=$!
+for _ in $(seq 600); do
+  grep -q "resuming" out/cells/d3p-push_button-n3-s0/cell.log 2>/dev/null && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.1
+done
+kill -TERM $pid
+for _ in $(seq 300); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+if kill -0 $pid 2>/dev/null; then
+  kill -KILL $pid
+  fail "study run still running 30 s after SIGTERM: $(cat run0.err)"
+fi
+wait $pid; rc=$?
+[[ $rc == 130 ]] || fail "study run after SIGTERM: exit $rc, expected 130: $(cat run0.err)"
+if [[ ! -f out/cells/d3p-push_button-n3-s0/cell.json ]]; then
+  grep -q "stopped d3p-push_button-n3-s0" run0.err || fail "no 'stopped' line: $(cat run0.err)"
+  ! grep -q FAILED run0.err || fail "a stopped cell reads as FAILED: $(cat run0.err)"
+fi
+! grep -q "start dp_star" run0.err || fail "a stopped run started a pending cell: $(cat run0.err)"
+echo "stopped run: ok"
+
 # ---- run: resumes cell 0, runs cell 1, reports
 "$d3p" study run two.yaml -o out --jobs 2 --threads 1 > run1.txt 2> run1.err || fail "study run: $(cat run1.err)"
 grep -q "2/2 cells done" run1.txt || fail "report after run: $(cat run1.txt)"
