@@ -322,14 +322,39 @@ std::string DemoPath(const std::string& dir, const Spec& s, const Cell& cell) {
 std::string TrainDir(const std::string& dir, const Spec& s, const Cell& cell) {
   const std::string teacher =
       s.systems.at(cell.system).distill.empty() ? "" : TrainDir(dir, s, TeacherCell(s, cell)) + "/run";
-  const std::string text =
-      train::ConfigToYaml(CellConfig(s, cell, DemoPath(dir, s, cell), "", teacher)) + "\n";
+  const train::TrainConfig want = CellConfig(s, cell, DemoPath(dir, s, cell), "", teacher);
+  const std::string text = train::ConfigToYaml(want) + "\n";
   uint64_t h = 1469598103934665603ULL;  // FNV-1a 64
   for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ULL;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return dir + "/runs/" + cell.task + "_n" + std::to_string(cell.demos) + "_s" +
-         std::to_string(cell.train_seed) + "_" + hex;
+  const std::string prefix = cell.task + "_n" + std::to_string(cell.demos) + "_s" +
+                             std::to_string(cell.train_seed) + "_";
+  const std::string path = dir + "/runs/" + prefix + hex;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(path, ec)) return path;
+  // A run an older d3p started: its config text lacks the keys added since (so its hash
+  // differs), but read into today's config (those keys at their defaults, which keep the older
+  // behaviour) it is the same training. Reuse it rather than train again from step 0.
+  for (const auto& e : fs::directory_iterator(dir + "/runs", ec)) {
+    const std::string name = e.path().filename().string();
+    const fs::path yaml = e.path() / "run" / "config.yaml";
+    if (name.rfind(prefix, 0) != 0 || !fs::exists(yaml, ec)) continue;
+    train::TrainConfig old;
+    try {
+      std::ifstream in(yaml);
+      std::stringstream text_in;
+      text_in << in.rdbuf();
+      train::ApplyYaml(text_in.str(), yaml.string(), &old);
+    } catch (const std::exception&) {
+      continue;  // a key today's d3p does not know: another training
+    }
+    old.out = want.out;          // the run folder itself
+    old.threads = want.threads;  // --threads of the invocation, not the training
+    if (train::ConfigToYaml(old) == train::ConfigToYaml(want)) return e.path().string();
+  }
+  return path;
 }
 
 bool CellRunning(const std::string& dir, const Cell& cell) {

@@ -112,12 +112,22 @@ before=$(stat -c %Y out/cells/*/cell.json | tr '\n' ' ')
 "$d3p" study run two.yaml -o out --threads 1 > run2.txt 2> run2.err || fail "second run: $(cat run2.err)"
 grep -q "2 done, 0 to run" run2.err || fail "second run ran cells: $(cat run2.err)"
 [[ $(stat -c %Y out/cells/*/cell.json | tr '\n' ' ') == "$before" ]] || fail "cell.json rewritten"
-rm out/cells/dp_star-push_button-n3-s0/cell.json
+# ... and finds its training under the name an older d3p gave it: a config without the keys
+# added since hashes differently, but reads back as the same training (no retraining).
+tdir=$($py -c "import json; print(json.load(open('out/cells/dp_star-push_button-n3-s0/cell.json'))['train_dir'])")
+old_dir=${tdir%_*}_00000000deadbeef
+mv "$tdir" "$old_dir"
+grep -v "^lstm_" "$old_dir/run/config.yaml" > cfg.tmp && mv cfg.tmp "$old_dir/run/config.yaml"
+rm out/cells/dp_star-push_button-n3-s0/cell.json out/cells/dp_star-push_button-n3-s0/cell.log
 "$d3p" study run two.yaml -o out --threads 1 > run3.txt 2> run3.err || fail "third run: $(cat run3.err)"
 grep -q "1 done, 1 to run" run3.err || fail "third run: $(cat run3.err)"
 grep -q "start dp_star-push_button" run3.err || fail "cell 1 did not rerun"
 ! grep -q "start d3p-push_button" run3.err || fail "cell 0 reran"
-echo "skip finished cells: ok"
+! grep -q "train: tiny_dp_star" out/cells/dp_star-push_button-n3-s0/cell.log ||
+  fail "the older run was trained again: $(cat out/cells/dp_star-push_button-n3-s0/cell.log)"
+[[ ! -e $tdir ]] || fail "a second run folder $tdir next to $old_dir"
+grep -q "_00000000deadbeef" out/cells/dp_star-push_button-n3-s0/cell.json || fail "cell.json names another run"
+echo "skip finished cells, reuse an older d3p's run: ok"
 
 # ---- another study into the same folder is refused
 sed 's/name: two_cell/name: other/' two.yaml > other.yaml
