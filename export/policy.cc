@@ -3,8 +3,8 @@
 #include <torch/cuda.h>
 
 #include <chrono>
-#include <deque>
 #include <cmath>
+#include <deque>
 #include <stdexcept>
 
 #include "export/internal.h"
