@@ -204,7 +204,9 @@ class VideoRoundTrip : public ::testing::TestWithParam<Case> {};
 
 TEST_P(VideoRoundTrip, EveryFrameExactInOrderAfterSeeksAndByTime) {
   const Case c = GetParam();
-  const std::string dir = Dir(std::string("round_trip_") + c.codec);
+  // One folder per case: ctest runs the cases of one codec side by side.
+  const std::string dir = Dir(std::string("round_trip_") + c.codec + "_" + std::to_string(c.w) +
+                              "x" + std::to_string(c.h));
   const auto source = Patterns(c.w, c.h, 24);
   EncodeOptions options;
   options.codec = c.codec;
