@@ -252,12 +252,19 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
   return s;
 }
 
-Spec LoadSpec(const std::string& path) {
+namespace {
+// The whole file; throws std::runtime_error "PATH: cannot read WHAT".
+std::string ReadAll(const std::string& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read the study file");
+  if (!in) throw std::runtime_error(path + ": cannot read " + what);
   std::stringstream ss;
   ss << in.rdbuf();
-  return ParseSpec(ss.str(), path);
+  return ss.str();
+}
+}  // namespace
+
+Spec LoadSpec(const std::string& path) {
+  return ParseSpec(ReadAll(path, "the study file"), path);
 }
 
 std::vector<Cell> Cells(const Spec& s) {
@@ -343,10 +350,7 @@ std::string TrainDir(const std::string& dir, const Spec& s, const Cell& cell) {
     if (name.rfind(prefix, 0) != 0 || !fs::exists(yaml, ec)) continue;
     train::TrainConfig old;
     try {
-      std::ifstream in(yaml);
-      std::stringstream text_in;
-      text_in << in.rdbuf();
-      train::ApplyYaml(text_in.str(), yaml.string(), &old);
+      train::ApplyYaml(ReadAll(yaml.string(), "the run's config"), yaml.string(), &old);
     } catch (const std::exception&) {
       continue;  // a key today's d3p does not know: another training
     }
