@@ -58,7 +58,9 @@ DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
         {"control_hz", kControlHz},
         {"physics_dt_s", kPhysicsDt},
         {"substeps", kSubsteps},
-        {"tail_frames", expert.tail_frames}}}};
+        {"tail_frames", expert.tail_frames},
+        {"noise_m", expert.noise_m},
+        {"noise_corr", expert.noise_corr}}}};
   wo.provenance_json = prov.dump();
   dataset::Writer writer = dataset::Writer::Create(path, wo);
   DemoSummary sum;

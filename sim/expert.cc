@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <stdexcept>
 
 #include "sim/internal.h"
@@ -122,8 +123,10 @@ class Ik {
 // The expert's command state and its motion primitive.
 class Script {
  public:
-  Script(Task& task, const ExpertOptions& o, ActionConvention conv, DemoResult* out)
-      : task_(task), t_(TaskAccess::Get(task)), o_(o), conv_(conv), out_(out), ik_(t_) {
+  Script(Task& task, const ExpertOptions& o, ActionConvention conv, uint64_t seed,
+         DemoResult* out)
+      : task_(task), t_(TaskAccess::Get(task)), o_(o), conv_(conv), out_(out), ik_(t_),
+        noise_rng_(seed * 0x9E3779B97F4A7C15ull + 0xD1B54A32D192ED03ull) {
     for (int j = 0; j < kNumArmJoints; ++j) q_[j] = t_.data->qpos[t_.arm_qpos[j]];
   }
 
@@ -167,9 +170,27 @@ class Script {
                                   ob.joint_velocities.end());
     out_->tool_pose.insert(out_->tool_pose.end(), ob.tool_pose.begin(), ob.tool_pose.end());
     out_->commanded.insert(out_->commanded.end(), action.begin(), action.end());
-    task_.Step(action);
+    task_.Step(o_.noise_m > 0 ? Perturbed(action) : action);
     last_gripper_ = gripper;
     if (success_frame_ < 0 && task_.Success()) success_frame_ = ep.num_frames - 1;
+  }
+
+  // The command executed instead of `clean` under DART noise: the commanded tool point moved by
+  // this step's correlated offset, resolved by IK from the clean joints (orientation kept).
+  std::vector<float> Perturbed(const std::vector<float>& clean) {
+    std::normal_distribution<double> n(0.0, o_.noise_m);
+    const double keep = o_.noise_corr, fresh = std::sqrt(1 - keep * keep);
+    Pose goal = Commanded();
+    for (int i = 0; i < 3; ++i) {
+      noise_[i] = keep * noise_[i] + fresh * n(noise_rng_);
+      goal.pos[i] += noise_[i];
+    }
+    double q[kNumArmJoints];
+    std::copy(q_, q_ + kNumArmJoints, q);
+    ik_.Solve(goal, q);
+    std::vector<float> out = clean;
+    for (int j = 0; j < kNumArmJoints; ++j) out[j] = static_cast<float>(q[j]);
+    return out;
   }
 
   // After the task script: holds the last command until tail_frames frames follow the one that
@@ -248,6 +269,8 @@ class Script {
   Observation obs_;
   double last_gripper_ = 1;
   int64_t success_frame_ = -1;
+  std::mt19937_64 noise_rng_;
+  Vec3 noise_{0, 0, 0};
 };
 
 Vec3 SitePos(const Task::Impl& t, int site) {
@@ -370,6 +393,15 @@ DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptio
       expert.tail_frames < 0)
     throw std::invalid_argument(
         "expert options: speeds must be > 0, max_attempts >= 1 and tail_frames >= 0");
+  if (!(expert.noise_m >= 0 && expert.noise_m <= 0.05) ||
+      !(expert.noise_corr >= 0 && expert.noise_corr < 1))
+    throw std::invalid_argument("expert noise: noise_m must be in 0..0.05 m and noise_corr in "
+                                "0..1 (exclusive), got " + std::to_string(expert.noise_m) +
+                                " and " + std::to_string(expert.noise_corr));
+  if (expert.noise_m > 0 && actions == ActionConvention::kObserved)
+    throw std::invalid_argument(
+        "expert noise needs the commanded action convention: with observed actions the label "
+        "would be the perturbed state itself, not the expert's way back");
   task.Reset(seed, init);
   DemoResult out;
   dataset::Episode& ep = out.episode;
@@ -377,7 +409,7 @@ DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptio
   ep.action_dim = kActionDim;
   ep.source = "sim:" + task.options().task + "#seed=" + std::to_string(seed) + ",init=" +
               InitModeName(init);
-  internal::Script script(task, expert, actions, &out);
+  internal::Script script(task, expert, actions, seed, &out);
   if (internal::TaskAccess::Get(task).kind == internal::TaskKind::kOpenDrawer)
     internal::OpenDrawer(script);
   else

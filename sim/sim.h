@@ -124,6 +124,14 @@ struct ExpertOptions {
   // Fault injection for tests: open the gripper in the middle of the first pull, so the
   // expert must notice the slip and retry.
   bool inject_slip = false;
+  // DART-style recovery demos (Laskey et al. 2017): the command actually executed is the
+  // expert's command with its tool point moved by an offset drawn per step (metres, standard
+  // deviation of each of x, y, z), correlated across steps (offset_t = corr * offset_t-1 +
+  // sqrt(1 - corr^2) * N(0, noise_m^2)), while the recorded action stays the expert's clean
+  // command. The frames then show states off the expert's path labelled with the way back to
+  // it, which a policy trained on clean demos never sees (docs/closed_loop.md). 0 = off.
+  double noise_m = 0;
+  double noise_corr = 0.7;
 };
 
 // One demonstration as recorded: frames at 10 Hz, a_t = the command sent at t.
@@ -132,7 +140,8 @@ struct DemoResult {
   std::vector<float> finger_positions;  // [T, 2] m
   std::vector<float> joint_velocities;  // [T, 7] rad/s
   std::vector<float> tool_pose;         // [T, 7] x y z + quaternion x y z w
-  std::vector<float> commanded;         // [T, 8] the command sent at t, whatever the convention
+  std::vector<float> commanded;         // [T, 8] the expert's command at t, whatever the convention
+                                        // (with noise_m > 0: before the perturbation)
   int attempts = 0;          // grasp / press attempts used
   int64_t goal_frame = -1;   // the frame whose action reached the goal (-1: never reached)
   bool success = false;

@@ -47,6 +47,16 @@ void AddSimCommand(CLI::App& app) {
                   "authors' convention)")
       ->default_val("commanded")
       ->check(CLI::IsMember({"commanded", "observed"}));
+  cmd->add_option("--noise", o->demo.expert.noise_m,
+                  "DART-style recovery demos: move the executed command's tool point by a "
+                  "random offset of this standard deviation per axis (metres, 0..0.05; 0 = "
+                  "off) while recording the expert's clean command as the action, so the "
+                  "demos show how to get back onto the path (docs/closed_loop.md)")
+      ->default_val(0.0);
+  cmd->add_option("--noise-corr", o->demo.expert.noise_corr,
+                  "step-to-step correlation of that offset, 0..1 (0.7: deviations last a few "
+                  "steps)")
+      ->default_val(0.7);
   cmd->add_flag("--drop-failures", o->drop_failures,
                 "leave failed demos out of the dataset (default: keep them, success = 0)");
   cmd->add_option("--horizon", o->writer.horizon, "window offset h (frames)")->default_val(4);

@@ -1,5 +1,9 @@
 // Scripted experts: success over a set of seeds (no rendering, to stay fast), the retry after a
 // slipped grasp, and the recorded streams.
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
 #include <gtest/gtest.h>
 
 #include "sim/sim.h"
@@ -77,6 +81,70 @@ TEST(Expert, RecordsFramesAtTenHzWithBothConventions) {
   EXPECT_EQ(o.episode.action, o.episode.qpos);
   EXPECT_EQ(o.episode.qpos, ep.qpos);  // same seed, same demo
   EXPECT_EQ(o.episode.cameras[0].pixels, ep.cameras[0].pixels);
+}
+
+
+// Largest per-joint gap between the action at t and the joints reached at t + 1, median over t.
+double MedianTrackingGap(const dataset::Episode& ep) {
+  std::vector<double> gap;
+  for (int64_t t = 0; t + 1 < ep.num_frames; ++t) {
+    double g = 0;
+    for (int j = 0; j < 7; ++j)
+      g = std::max(g, double(std::abs(ep.action[t * 8 + j] - ep.qpos[(t + 1) * 8 + j])));
+    gap.push_back(g);
+  }
+  std::sort(gap.begin(), gap.end());
+  return gap[gap.size() / 2];
+}
+
+// Largest per-joint change between consecutive actions.
+double MaxActionStep(const dataset::Episode& ep) {
+  double m = 0;
+  for (int64_t t = 0; t + 1 < ep.num_frames; ++t)
+    for (int j = 0; j < 7; ++j)
+      m = std::max(m, double(std::abs(ep.action[(t + 1) * 8 + j] - ep.action[t * 8 + j])));
+  return m;
+}
+
+// DART noise: the arm is sent off the expert's path, the recorded action is the expert's clean
+// command, and the demo still succeeds; the same seed gives the same demo.
+TEST(Expert, NoisePerturbsTheArmButRecordsTheCleanCommand) {
+  Task task(TaskOptions{"push_button", 0});
+  ExpertOptions noisy;
+  noisy.noise_m = 0.02;
+  int ok = 0;
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    const DemoResult clean = RunExpert(task, seed, InitMode::kFixed);
+    const DemoResult r = RunExpert(task, seed, InitMode::kFixed, noisy);
+    ok += r.success;
+    EXPECT_EQ(r.episode.action, r.commanded);
+    // Clean: the arm reaches each command to within a few mrad. Noisy: it was sent elsewhere, so
+    // the next state is far from the recorded action, which points back to the path.
+    EXPECT_LT(MedianTrackingGap(clean.episode), 0.01);
+    EXPECT_GT(MedianTrackingGap(r.episode), 4 * MedianTrackingGap(clean.episode));
+    // The labels stay the expert's smooth path: no step between consecutive actions is larger
+    // than the clean demo's largest step plus a margin.
+    EXPECT_LT(MaxActionStep(r.episode), 1.5 * MaxActionStep(clean.episode) + 0.02)
+        << "seed " << seed;
+  }
+  EXPECT_GE(ok, 5);
+  const DemoResult a = RunExpert(task, 3, InitMode::kFixed, noisy);
+  const DemoResult b = RunExpert(task, 3, InitMode::kFixed, noisy);
+  EXPECT_EQ(a.episode.qpos, b.episode.qpos);
+  EXPECT_EQ(a.episode.action, b.episode.action);
+}
+
+TEST(Expert, NoiseIsRefusedWithObservedActionsOrOutOfRange) {
+  Task task(TaskOptions{"push_button", 0});
+  ExpertOptions noisy;
+  noisy.noise_m = 0.01;
+  EXPECT_THROW(RunExpert(task, 0, InitMode::kFixed, noisy, ActionConvention::kObserved),
+               std::invalid_argument);
+  noisy.noise_m = 0.2;
+  EXPECT_THROW(RunExpert(task, 0, InitMode::kFixed, noisy), std::invalid_argument);
+  noisy.noise_m = 0.01;
+  noisy.noise_corr = 1.0;
+  EXPECT_THROW(RunExpert(task, 0, InitMode::kFixed, noisy), std::invalid_argument);
 }
 
 }  // namespace
