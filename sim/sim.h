@@ -129,7 +129,9 @@ struct ExpertOptions {
   // deviation of each of x, y, z), correlated across steps (offset_t = corr * offset_t-1 +
   // sqrt(1 - corr^2) * N(0, noise_m^2)), while the recorded action stays the expert's clean
   // command. The frames then show states off the expert's path labelled with the way back to
-  // it, which a policy trained on clean demos never sees (docs/closed_loop.md). 0 = off.
+  // it, which a policy trained on clean demos never sees (docs/closed_loop.md). The offset fades
+  // to nothing within 5 cm of the task's target, so contact is always the clean expert's.
+  // 0 = off.
   double noise_m = 0;
   double noise_corr = 0.7;
 };
@@ -157,6 +159,11 @@ ActionConvention ParseActionConvention(const std::string& name);  // "commanded"
 
 // Runs the scripted expert on `task` from Reset(seed, init) until success (plus a short hold)
 // or the step cap. Throws only for invalid options.
+// `d3p sim demos --noise auto`: the DART noise measured to give working policies per task
+// (docs/closed_loop.md section 8): push_button 0.02 m; open_drawer 0, whose policies already
+// succeed 40/40 on clean demos (noisy drawer demos are not measured in closed loop yet).
+double DefaultDemoNoise(const std::string& task);
+
 DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptions& expert = {},
                      ActionConvention actions = ActionConvention::kCommanded);
 

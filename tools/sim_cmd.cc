@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
+#include <string>
 
 #include "tools/cli.h"
 #include "sim/sim.h"
@@ -20,7 +22,8 @@ void AddSimCommand(CLI::App& app) {
   struct Opts {
     sim::DemoOptions demo;
     dataset::WriterOptions writer;
-    std::string out, rlbench_dir, init = "fixed", actions = "commanded", pad = "zero_mask";
+    std::string out, rlbench_dir, init = "fixed", actions = "commanded", pad = "zero_mask",
+                noise = "auto";
     bool drop_failures = false;
     bool json = false;
   };
@@ -47,12 +50,13 @@ void AddSimCommand(CLI::App& app) {
                   "authors' convention)")
       ->default_val("commanded")
       ->check(CLI::IsMember({"commanded", "observed"}));
-  cmd->add_option("--noise", o->demo.expert.noise_m,
+  cmd->add_option("--noise", o->noise,
                   "DART-style recovery demos: move the executed command's tool point by a "
                   "random offset of this standard deviation per axis (metres, 0..0.05; 0 = "
-                  "off) while recording the expert's clean command as the action, so the "
-                  "demos show how to get back onto the path (docs/closed_loop.md)")
-      ->default_val(0.0);
+                  "clean demos) while recording the expert's clean command as the action, so "
+                  "the demos show how to get back onto the path. auto = the value measured to "
+                  "work per task: push_button 0.02, open_drawer 0 (docs/closed_loop.md)")
+      ->default_val("auto");
   cmd->add_option("--noise-corr", o->demo.expert.noise_corr,
                   "step-to-step correlation of that offset, 0..1 (0.7: deviations last a few "
                   "steps)")
@@ -74,6 +78,21 @@ void AddSimCommand(CLI::App& app) {
       throw std::invalid_argument("sim demos: give -o OUT.h5 or --rlbench-dir DIR");
     o->demo.init = sim::ParseInitMode(o->init);
     o->demo.actions = sim::ParseActionConvention(o->actions);
+    if (o->noise == "auto") {
+      o->demo.expert.noise_m = sim::DefaultDemoNoise(o->demo.task);
+    } else {
+      size_t used = 0;
+      try {
+        o->demo.expert.noise_m = std::stod(o->noise, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != o->noise.size())
+        throw std::invalid_argument(
+            "sim demos: --noise: expected auto or metres (0..0.05), got '" + o->noise + "'");
+    }
+    if (o->demo.actions == sim::ActionConvention::kObserved && o->noise == "auto")
+      o->demo.expert.noise_m = 0;  // observed labels cannot carry the way back
     o->demo.keep_failures = !o->drop_failures;
     o->writer.pad_mode = dataset::ParsePadMode(o->pad);
     Progress bar("sim demos");
@@ -91,6 +110,7 @@ void AddSimCommand(CLI::App& app) {
                                           {"format", o->out.empty() ? "rlbench" : "d3p"},
                                           {"task", o->demo.task},
                                           {"init", o->init},
+                                          {"noise_m", o->demo.expert.noise_m},
                                           {"episodes_run", run},
                                           {"episodes_written", s.episodes},
                                           {"successes", s.successes},
@@ -102,9 +122,10 @@ void AddSimCommand(CLI::App& app) {
                        .dump(2)
                 << "\n";
     } else {
-      std::printf("%s: %d episodes of %s (%s init), expert success %d/%d (%.1f%%), %lld frames, "
-                  "median length %d, %.1f s (%.2f s/episode)\n",
-                  target.c_str(), s.episodes, o->demo.task.c_str(), o->init.c_str(), s.successes,
+      std::printf("%s: %d episodes of %s (%s init, noise %g m), expert success %d/%d (%.1f%%), "
+                  "%lld frames, median length %d, %.1f s (%.2f s/episode)\n",
+                  target.c_str(), s.episodes, o->demo.task.c_str(), o->init.c_str(),
+                  o->demo.expert.noise_m, s.successes,
                   run, 100 * rate, static_cast<long long>(s.frames), median, s.seconds,
                   s.seconds / std::max(1, run));
     }

@@ -76,10 +76,14 @@ std::string EnsureDemos(const std::string& dir, const Spec& spec, const Cell& ce
   d.episodes = cell.demos;
   d.seed = spec.demo_seed;
   d.image_size = spec.image_size;
+  const auto noise = spec.demo_noise.find(cell.task);
+  if (noise != spec.demo_noise.end()) d.expert.noise_m = noise->second;
+  // Under noise the expert sometimes fails; a failed demo teaches failure, so it is left out.
+  d.keep_failures = d.expert.noise_m == 0;
   dataset::WriterOptions w;
   w.horizon = spec.systems[cell.system].horizon;
   std::cerr << "demos: " << cell.demos << " " << cell.task << " demos (seed " << spec.demo_seed
-            << ", h " << w.horizon << ") -> " << path << "\n";
+            << ", h " << w.horizon << ", noise " << d.expert.noise_m << " m) -> " << path << "\n";
   const sim::DemoSummary s = sim::WriteDemos(tmp, d, w);
   dataset::SplitOptions so;
   so.val_fraction = 0.1;

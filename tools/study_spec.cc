@@ -108,8 +108,8 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
   }
   if (!root.IsMap()) throw std::invalid_argument(origin + ": expected a map of study keys");
   RequireMap(x, root, "",
-             {"name", "systems", "tasks", "train_seeds", "demos", "demo_seed", "image_size",
-              "train", "eval"});
+             {"name", "systems", "tasks", "train_seeds", "demos", "demo_seed", "demo_noise",
+              "image_size", "train", "eval"});
   for (const char* k : {"name", "systems", "tasks", "train_seeds", "demos"})
     if (!root[k]) x.Fail(k, "missing (required)");
   Spec s;
@@ -139,6 +139,25 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
     if (std::count(s.train_seeds.begin(), s.train_seeds.end(), v)) x.Fail(k, "seed given twice");
     s.train_seeds.push_back(v);
   });
+  if (const YAML::Node dn = root["demo_noise"]) {
+    // One value for every task, or a map task -> metres.
+    auto metres = [&](const YAML::Node& n, const std::string& key) {
+      const double v = Get<double>(x, n, key, "metres (0..0.05)");
+      if (!(v >= 0 && v <= 0.05)) x.Fail(key, "must be in 0..0.05 m, got " + Text(n));
+      return v;
+    };
+    if (dn.IsMap()) {
+      for (const auto& kv : dn) {
+        const auto t = kv.first.as<std::string>();
+        if (std::find(s.tasks.begin(), s.tasks.end(), t) == s.tasks.end())
+          x.Fail("demo_noise." + t, "not one of the study's tasks");
+        s.demo_noise[t] = metres(kv.second, "demo_noise." + t);
+      }
+    } else {
+      const double v = metres(dn, "demo_noise");
+      for (const auto& t : s.tasks) s.demo_noise[t] = v;
+    }
+  }
   ForList(x, root["demos"], "demos", [&](const YAML::Node& n, const std::string& k) {
     const int v = GetInt(x, n, k, 1, 100000);
     if (std::count(s.demos.begin(), s.demos.end(), v)) x.Fail(k, "count given twice");
@@ -322,8 +341,15 @@ std::string CellJson(const std::string& dir, const Cell& cell) {
 
 std::string DemoPath(const std::string& dir, const Spec& s, const Cell& cell) {
   const int h = s.systems.at(cell.system).horizon;
+  const auto noise = s.demo_noise.find(cell.task);
+  std::string tag;
+  if (noise != s.demo_noise.end() && noise->second > 0) {
+    char mm[32];
+    std::snprintf(mm, sizeof mm, "_noise%gmm", noise->second * 1000);
+    tag = mm;
+  }
   return dir + "/demos/" + cell.task + "_n" + std::to_string(cell.demos) + "_s" +
-         std::to_string(s.demo_seed) + (h == 4 ? "" : "_h" + std::to_string(h)) + ".h5";
+         std::to_string(s.demo_seed) + (h == 4 ? "" : "_h" + std::to_string(h)) + tag + ".h5";
 }
 
 std::string TrainDir(const std::string& dir, const Spec& s, const Cell& cell) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -44,6 +45,8 @@ struct Spec {
   std::vector<uint64_t> train_seeds;  // config key `seed` of each cell
   std::vector<int> demos;             // demo counts
   uint64_t demo_seed = 0;             // demo episode i uses demo_seed + i
+  // DART recovery demos per task (sim::ExpertOptions::noise_m, metres); absent = 0 (clean).
+  std::map<std::string, double> demo_noise;
   int image_size = 64;                // cameras and model input, px (32, 64, 96 or 128)
   std::vector<SetKey> train;          // config keys shared by every system
   // eval

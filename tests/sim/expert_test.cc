@@ -126,8 +126,14 @@ TEST(Expert, NoisePerturbsTheArmButRecordsTheCleanCommand) {
     // than the clean demo's largest step plus a margin.
     EXPECT_LT(MaxActionStep(r.episode), 1.5 * MaxActionStep(clean.episode) + 0.02)
         << "seed " << seed;
+    // Near the button the noise has faded out: no finger is pushed past its joint limit.
+    for (float f : r.finger_positions) EXPECT_GE(f, -0.002f) << "seed " << seed;
   }
   EXPECT_GE(ok, 5);
+  // The drawer's grasp and pull are within the fade, so its expert still succeeds.
+  Task drawer(TaskOptions{"open_drawer", 0});
+  for (uint64_t seed = 0; seed < 3; ++seed)
+    EXPECT_TRUE(RunExpert(drawer, seed, InitMode::kFixed, noisy).success) << "seed " << seed;
   const DemoResult a = RunExpert(task, 3, InitMode::kFixed, noisy);
   const DemoResult b = RunExpert(task, 3, InitMode::kFixed, noisy);
   EXPECT_EQ(a.episode.qpos, b.episode.qpos);

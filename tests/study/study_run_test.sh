@@ -22,6 +22,7 @@ systems:
 tasks: [push_button]
 train_seeds: [0]
 demos: [3]
+demo_noise: {push_button: 0.02}
 image_size: 32
 train: {steps: 40, batch_size: 4, log_every: 5, checkpoint_every: 5, val_every: 1000,
         warmup_steps: 2, lr: 1.0e-3}
@@ -42,6 +43,8 @@ expect_error "eval.colour: unknown key" 's/episodes: 2,/colour: 2,/'
 expect_error "unknown key" 's/^demos:/demoz:/'
 expect_error "lr" 's/lr: 1.0e-3/lr: fast/'
 expect_error "image_size" 's/image_size: 32/image_size: 40/'
+expect_error "demo_noise.push_button: must be in 0..0.05 m" 's/push_button: 0.02/push_button: 0.5/'
+expect_error "demo_noise.lift: not one of the study's tasks" 's/{push_button: 0.02}/{lift: 0.01}/'
 [[ ! -e bad ]] || fail "a refused study created its folder"
 echo "validation: ok"
 
@@ -52,6 +55,14 @@ pid=$!
 ck() { compgen -G "out/runs/push_button_n3_s0_*/run/checkpoint.pt"; }
 for _ in $(seq 600); do ck >/dev/null && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
 ck >/dev/null || fail "no checkpoint from cell 0: $(tail -5 cell0.log)"
+# demo_noise: the cached demos are DART demos, named for it, with the noise in their provenance
+demo=out/demos/push_button_n3_s0_noise20mm.h5
+[[ -f $demo ]] || fail "no $demo: $(ls out/demos)"
+HDF5_PLUGIN_PATH=$(dirname "$d3p")/../hdf5-plugins $py -c "
+import h5py, json, sys
+p = json.loads(h5py.File(sys.argv[1], 'r')['meta/provenance'][0])
+assert p['options']['noise_m'] == 0.02, p['options']
+" "$demo" || fail "provenance of $demo"
 "$d3p" study report out --json > running.json || fail "report while a cell runs"
 kill -TERM $pid
 wait $pid; rc=$?
