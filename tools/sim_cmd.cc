@@ -53,8 +53,9 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--noise", o->noise,
                   "DART-style recovery demos: move the executed command's tool point by a "
                   "random offset of this standard deviation per axis (metres, 0..0.05; 0 = "
-                  "clean demos) while recording the expert's clean command as the action, so "
-                  "the demos show how to get back onto the path. auto = the value measured to "
+                  "clean demos; fading out within 5 cm of the target, so contact stays clean) "
+                  "while recording the expert's clean command as the action, so the demos "
+                  "show how to get back onto the path. auto = the value measured to "
                   "work per task: push_button 0.02, open_drawer 0 (docs/closed_loop.md)")
       ->default_val("auto");
   cmd->add_option("--noise-corr", o->demo.expert.noise_corr,
