@@ -1,11 +1,12 @@
 # The tiny D3P widths with the closed-loop recipe of docs/closed_loop.md for the built-in MuJoCo
-# tasks on a CPU: lr 1e-3, 12000 steps (about 20 minutes on 2 cores at 64 px) and 32
+# tasks on a CPU: lr 1e-3, 8000 steps (about 27 minutes on 2 cores at 64 px) and 32
 # spatial-softmax keypoints per camera (tiny has 8) with feature_dim 32. Measured with 100
-# scripted demos, 40 unseen scenes each: open_drawer 40/40 Fixed; push_button 25/40 Fixed,
-# 21/40 Random (8 keypoints: 40/40 and 20/40; docs/closed_loop.md section 7).
+# scripted demos (`d3p sim demos` defaults: push_button's with --noise 0.02, the recovery demos),
+# 40 unseen scenes per init: push_button 40/40 Fixed, 40/40 Random; open_drawer 38/40 Fixed
+# (docs/closed_loop.md section 8). With clean push_button demos the recipe gave 45-62%.
 preset: tiny
 lr: 1.0e-3
-steps: 12000
+steps: 8000
 keypoints: 32
 feature_dim: 32
 log_every: 50

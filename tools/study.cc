@@ -8,6 +8,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -300,9 +302,15 @@ Spec PrepareDir(const std::string& study_file, const std::string& dir) {
   fs::create_directories(dir + "/cells");
   const std::string copy = dir + "/study.yaml";
   if (fs::exists(copy)) {
-    if (ReadText(copy) != text)
-      throw std::invalid_argument(dir + ": holds a different study (" + copy + " differs from " +
-                                  study_file + "); use another -o DIR");
+    const std::string held = ReadText(copy);
+    // The same study whatever its comments and layout: compared as parsed YAML. An edited
+    // comment (a corrected time estimate) must not strand a half-run study.
+    if (held != text) {
+      if (YAML::Dump(YAML::Load(held)) != YAML::Dump(YAML::Load(text)))
+        throw std::invalid_argument(dir + ": holds a different study (" + copy +
+                                    " differs from " + study_file + "); use another -o DIR");
+      base::WriteFileAtomic(copy, text);  // the folder keeps the newest comments
+    }
   } else {
     base::WriteFileAtomic(copy, text);
   }

@@ -140,7 +140,12 @@ grep -q "start dp_star-push_button" run3.err || fail "cell 1 did not rerun"
 grep -q "_00000000deadbeef" out/cells/dp_star-push_button-n3-s0/cell.json || fail "cell.json names another run"
 echo "skip finished cells, reuse an older d3p's run: ok"
 
-# ---- another study into the same folder is refused
+# ---- the same study with other comments and layout is the same study (nothing reruns) ...
+{ echo "# a comment added after the study began"; sed 's/^demos: \[3\]/demos:   [ 3 ]/' two.yaml; } > edited.yaml
+"$d3p" study run edited.yaml -o out --threads 1 > run4.txt 2> run4.err || fail "edited comments: $(cat run4.err)"
+grep -q "2 done, 0 to run" run4.err || fail "edited comments: $(cat run4.err)"
+cmp -s edited.yaml out/study.yaml || fail "the folder did not keep the newest text"
+# ---- ... but another study into the same folder is refused
 sed 's/name: two_cell/name: other/' two.yaml > other.yaml
 out=$("$d3p" study run other.yaml -o out 2>&1); rc=$?
 [[ $rc == 1 && $out == error:*"holds a different study"* ]] || fail "other study: $rc $out"
