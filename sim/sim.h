@@ -157,13 +157,13 @@ enum class ActionConvention {
 };
 ActionConvention ParseActionConvention(const std::string& name);  // "commanded" | "observed"
 
-// Runs the scripted expert on `task` from Reset(seed, init) until success (plus a short hold)
-// or the step cap. Throws only for invalid options.
 // `d3p sim demos --noise auto`: the DART noise measured to give working policies per task
 // (docs/closed_loop.md section 8): push_button 0.02 m; open_drawer 0, whose policies already
 // succeed 40/40 on clean demos (noisy drawer demos are not measured in closed loop yet).
 double DefaultDemoNoise(const std::string& task);
 
+// Runs the scripted expert on `task` from Reset(seed, init) until success (plus a short hold)
+// or the step cap. Throws only for invalid options.
 DemoResult RunExpert(Task& task, uint64_t seed, InitMode init, const ExpertOptions& expert = {},
                      ActionConvention actions = ActionConvention::kCommanded);
 
