@@ -198,6 +198,18 @@ nlohmann::ordered_json RunCell(const std::string& dir, const Spec& spec, const C
   if (!sys.branches.empty()) po.branches = export_::ParseBranchChoice(sys.branches);
   po.seed = spec.eval_seed;
   po.threads = threads;
+  // What the evaluation actually ran, resolved against the bundle (0 = the bundle's value), so
+  // a table's reader sees each system's executed rows, aggregation and sampling steps.
+  const export_::BundleInfo binfo = export_::ReadBundleInfo(bundle);
+  const nlohmann::ordered_json eval_policy = {
+      {"horizon", po.horizon > 0 ? po.horizon : binfo.horizon},
+      {"chunk", binfo.chunk},
+      {"aggregation", export_::Name(po.aggregation)},
+      {"branches", po.branches == export_::BranchChoice::kAuto ? binfo.system
+                                                               : export_::Name(po.branches)},
+      {"sampling_steps", po.sampling_steps > 0     ? po.sampling_steps
+                         : binfo.sampling_steps > 0 ? binfo.sampling_steps
+                                                    : binfo.diffusion_steps}};
   nlohmann::ordered_json evals = nlohmann::ordered_json::object();
   long long queries = 0;
   double query_ms = 0;
@@ -249,6 +261,7 @@ nlohmann::ordered_json RunCell(const std::string& dir, const Spec& spec, const C
           {"train_dir", tdir},
           {"horizon", sys.horizon},
           {"train", tj},
+          {"eval_policy", eval_policy},
           {"eval", evals},
           {"queries", queries},
           {"mean_query_ms", queries ? query_ms / queries : 0.0},

@@ -166,6 +166,11 @@ for s in r["systems"]:
     c = cells[s["name"]]
     assert c["train"]["steps"] == 40 and c["train"]["seconds"] > 0
     assert c["mean_query_ms"] > 0 and s["mean_query_ms"] > 0 and s["train_seconds"] > 0
+    # what the eval ran, resolved against the bundle: h rows of the l-row chunk, the study's K
+    ep = c["eval_policy"]
+    assert (ep["horizon"], ep["sampling_steps"], ep["aggregation"]) == (4, 2, "authors"), ep
+    assert ep["branches"] == {"d3p": "dual", "dp_star": "fused"}[s["name"]], ep
+    assert ep["chunk"] >= ep["horizon"], ep
     for row in s["results"]:
         e = c["eval"][row["init"]]
         assert e["seeds"] == [1000, 1001], e["seeds"]

@@ -1,6 +1,8 @@
 # Table I at the size a 2-core CPU finishes: the tiny widths with the closed-loop recipe of
 # docs/closed_loop.md (lr 1e-3, 12000 steps, 32 keypoints, 100 demos at 64 px), one training seed.
-# 6 trainings of ~20 min each plus 12 x 40 evaluation episodes: about 2.5 hours on 2 cores.
+# 6 trainings of ~40 min each (12000 steps) plus 12 x 40 evaluation episodes: about 5 hours
+# of both cores (or over several sessions: it resumes). The demos are the clean expert's, as
+# the paper's comparisons are (no demo_noise).
 #   d3p study run studies/table1_cpu.yaml -o studies-out/table1_cpu --jobs 1
 #   d3p study report studies-out/table1_cpu --md
 # The baselines are evaluated as the authors evaluate DP: 8 of 16 actions per query, no
