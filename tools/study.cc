@@ -517,6 +517,162 @@ int RunLocal(const std::string& dir, const std::vector<Cell>& cells, std::vector
 
 }  // namespace
 
+// `d3p study plan STUDY [-o DIR] [--json]`: the grid a study file expands to, checked as `study
+// run` checks it, without running anything: per cell its system, preset, task, demos, seed,
+// training steps, demo file, training run (cells that share one are marked) and eval policy;
+// with DIR (a folder `study run` made for this study), each cell's state.
+void Plan(const std::string& study_file, const std::string& out_dir, bool json, std::ostream& out) {
+  const Spec spec = study::LoadSpec(study_file);
+  const bool have_dir = !out_dir.empty();
+  const std::string dir =
+      have_dir ? fs::absolute(out_dir).lexically_normal().string() : std::string("DIR");
+  if (have_dir && fs::exists(dir + "/study.yaml")) {
+    const std::string held = ReadText(dir + "/study.yaml"), text = ReadText(study_file);
+    if (held != text && YAML::Dump(YAML::Load(held)) != YAML::Dump(YAML::Load(text)))
+      throw std::invalid_argument(dir + ": holds a different study (" + dir +
+                                  "/study.yaml differs from " + study_file + ")");
+  }
+  const auto cells = study::Cells(spec);
+  std::map<std::string, int> run_users;
+  std::map<std::string, bool> demo_files;
+  int64_t train_steps = 0;
+  std::vector<std::string> runs(cells.size()), demos(cells.size());
+  std::vector<int64_t> steps(cells.size());
+  for (const auto& c : cells) {
+    runs[c.index] = study::TrainDir(dir, spec, c);
+    demos[c.index] = study::DemoPath(dir, spec, c);
+    const std::string teacher =
+        spec.systems[c.system].distill.empty()
+            ? ""
+            : study::TrainDir(dir, spec, study::TeacherCell(spec, c)) + "/run";
+    steps[c.index] =
+        study::CellConfig(spec, c, demos[c.index], runs[c.index] + "/run", teacher).steps;
+    if (run_users[runs[c.index]]++ == 0) train_steps += steps[c.index];
+    demo_files[demos[c.index]] = true;
+  }
+  const int episodes = int(cells.size() * spec.inits.size()) * spec.episodes;
+  // The state of a cell in DIR: done (with its counts), running, started (a checkpoint), to run.
+  auto state = [&](const Cell& c, std::string* detail) -> std::string {
+    if (!have_dir) return "";
+    const std::string cj = study::CellJson(dir, c);
+    if (fs::exists(cj)) {
+      try {
+        std::ifstream in(cj);
+        const auto j = nlohmann::json::parse(in);
+        std::string d;
+        for (const auto& [mode, e] : j.at("eval").items())
+          d += (d.empty() ? "" : ", ") + mode + " " + std::to_string(e.at("successes").get<int>()) +
+               "/" + std::to_string(e.at("episodes").get<int>());
+        *detail = d;
+      } catch (const std::exception& e) {
+        *detail = std::string("unreadable cell.json: ") + e.what();
+        return "failed";
+      }
+      return "done";
+    }
+    // Training progress from the run's log (its last line with a step), when there is one.
+    std::ifstream log(runs[c.index] + "/run/log.jsonl");
+    int64_t step = -1;
+    for (std::string line; std::getline(log, line);) {
+      const auto j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+      if (j.is_object() && j.contains("step") && j["step"].is_number_integer())
+        step = j["step"].get<int64_t>();
+    }
+    if (step >= 0)
+      *detail = "trained " + std::to_string(step) + "/" + std::to_string(steps[c.index]) + " steps";
+    if (study::CellRunning(dir, c)) return "running";
+    if (fs::exists(runs[c.index] + "/run/checkpoint.pt")) return "started";
+    detail->clear();
+    return "to run";
+  };
+  auto eval_of = [&](const study::System& sys) {
+    const int h = sys.eval_horizon > 0 ? sys.eval_horizon : sys.horizon;
+    const int k = sys.sampling_steps >= 0 ? sys.sampling_steps : spec.sampling_steps;
+    return std::make_tuple(h, sys.aggregation.empty() ? std::string("authors") : sys.aggregation,
+                           sys.branches.empty() ? std::string("auto") : sys.branches, k);
+  };
+  if (json) {
+    nlohmann::ordered_json j;
+    j["study"] = spec.name;
+    j["file"] = study_file;
+    j["dir"] = have_dir ? nlohmann::ordered_json(dir) : nlohmann::ordered_json(nullptr);
+    j["cells"] = cells.size();
+    j["trainings"] = run_users.size();
+    j["train_steps"] = train_steps;
+    j["demo_files"] = demo_files.size();
+    j["eval_episodes"] = episodes;
+    nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+    for (const auto& c : cells) {
+      const auto& sys = spec.systems[c.system];
+      const auto [h, agg, br, k] = eval_of(sys);
+      nlohmann::ordered_json e = {{"index", c.index},
+                                  {"id", c.id},
+                                  {"system", sys.name},
+                                  {"label", sys.label},
+                                  {"preset", sys.preset},
+                                  {"task", c.task},
+                                  {"demos", c.demos},
+                                  {"train_seed", c.train_seed},
+                                  {"steps", steps[c.index]},
+                                  {"demo_file", demos[c.index]},
+                                  {"train_dir", runs[c.index]},
+                                  {"shared_run", run_users[runs[c.index]] > 1},
+                                  {"eval", {{"horizon", h},
+                                            {"aggregation", agg},
+                                            {"branches", br},
+                                            {"sampling_steps", k}}}};
+      if (have_dir) {
+        std::string detail;
+        e["state"] = state(c, &detail);
+        if (!detail.empty()) e["detail"] = detail;
+      }
+      arr.push_back(e);
+    }
+    j["cell_list"] = arr;
+    out << j.dump(2) << "\n";
+    return;
+  }
+  out << "study " << spec.name << " (" << study_file << "): " << cells.size() << " cells, "
+      << run_users.size() << " trainings (" << train_steps << " steps in all), "
+      << demo_files.size() << (demo_files.size() == 1 ? " demo file, " : " demo files, ") << episodes << " eval episodes ("
+      << spec.inits.size() << " init modes x " << spec.episodes << " per cell, seeds "
+      << spec.eval_seed << ".." << spec.eval_seed + spec.episodes - 1 << ")\n";
+  std::vector<std::vector<std::string>> rows = {
+      {"#", "cell", "label", "preset", "steps", "eval (rows/query, aggregation, branches, K)",
+       "run"}};
+  if (have_dir) rows[0].push_back("state");
+  for (const auto& c : cells) {
+    const auto& sys = spec.systems[c.system];
+    const auto [h, agg, br, k] = eval_of(sys);
+    std::string ev = std::to_string(h) + ", " + agg + ", " + br + ", " +
+                     (k > 0 ? std::to_string(k) : std::string("trained K"));
+    std::string run = fs::path(runs[c.index]).filename().string();
+    if (run_users[runs[c.index]] > 1) run += " (shared)";
+    std::vector<std::string> row = {std::to_string(c.index), c.id, sys.label, sys.preset,
+                                    std::to_string(steps[c.index]), ev, run};
+    if (have_dir) {
+      std::string detail;
+      std::string st = state(c, &detail);
+      row.push_back(detail.empty() ? st : st + " (" + detail + ")");
+    }
+    rows.push_back(row);
+  }
+  std::vector<size_t> width(rows[0].size(), 0);
+  for (const auto& r : rows)
+    for (size_t i = 0; i < r.size(); ++i) width[i] = std::max(width[i], r[i].size());
+  for (const auto& r : rows) {
+    std::string line;
+    for (size_t i = 0; i < r.size(); ++i) {
+      line += r[i];
+      if (i + 1 < r.size()) line += std::string(width[i] - r[i].size() + 2, ' ');
+    }
+    out << line << "\n";
+  }
+  out << "demo files:\n";
+  for (const auto& [f, _] : demo_files)
+    out << "  " << f << (have_dir && fs::exists(f) ? " (made)" : "") << "\n";
+}
+
 void AddStudyCommand(CLI::App& app) {
   CLI::App* study = app.add_subcommand(
       "study",
@@ -599,6 +755,23 @@ void AddStudyCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cell->callback(
       [c] { CellCommand(fs::absolute(c->dir).lexically_normal().string(), c->index, c->threads); });
+
+  struct PlanOpts {
+    std::string file, dir;
+    bool json = false;
+  };
+  auto pl = std::make_shared<PlanOpts>();
+  CLI::App* plan = study->add_subcommand(
+      "plan",
+      "Show the grid STUDY.yaml expands to without running anything: every cell (system, "
+      "preset, task, demos, seed, training steps, eval policy), which cells share a training "
+      "run, the demo files, and the totals. The file is checked exactly as `study run` checks "
+      "it. With -o DIR (a folder of `study run`), also each cell's state: done (its counts), "
+      "running, started (a checkpoint) or to run.");
+  plan->add_option("STUDY", pl->file, "study file (studies/*.yaml, docs/study.md)")->required();
+  plan->add_option("-o,--out", pl->dir, "study folder to read the cells' state from");
+  plan->add_flag("--json", pl->json, "machine-readable output");
+  plan->callback([pl] { Plan(pl->file, pl->dir, pl->json, std::cout); });
 
   study::AddReportCommand(study);
 }

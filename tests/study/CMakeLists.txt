@@ -11,6 +11,10 @@ if(D3P_WITH_TORCH)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_distill_test.sh $<TARGET_FILE:d3p>
                    ${CMAKE_BINARY_DIR}/study_distill_test)
   set_tests_properties(study_distill PROPERTIES LABELS "study" TIMEOUT 900)
+  add_test(NAME study_plan_shipped
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_plan_shipped.sh $<TARGET_FILE:d3p>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(study_plan_shipped PROPERTIES LABELS "study" TIMEOUT 120)
 endif()
 if(D3P_WITH_TORCH)  # through the real local Slurm of tests/cluster's fixture (ctest -L slurm)
   add_test(NAME study_slurm

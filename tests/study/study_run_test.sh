@@ -105,6 +105,30 @@ fi
 ! grep -q "start dp_star" run0.err || fail "a stopped run started a pending cell: $(cat run0.err)"
 echo "stopped run: ok"
 
+# ---- plan: the grid without running it; with -o, each cell's state (cell 0 stopped mid-way)
+"$d3p" study plan two.yaml -o out --json > plan0.json || fail "study plan -o out"
+"$d3p" study plan two.yaml > plan_text.txt || fail "study plan (text)"
+grep -q "2 cells, 2 trainings (80 steps in all), 1 demo file, 8 eval episodes" plan_text.txt ||
+  fail "plan text: $(cat plan_text.txt)"
+$py - <<'EOF' || fail "plan0.json"
+import json, re
+p = json.load(open("plan0.json"))
+assert (p["cells"], p["trainings"], p["train_steps"], p["demo_files"], p["eval_episodes"]) == \
+    (2, 2, 80, 1, 8), p
+c0, c1 = p["cell_list"]
+assert (c0["id"], c1["id"]) == ("d3p-push_button-n3-s0", "dp_star-push_button-n3-s0"), p
+assert c0["demo_file"].endswith("/out/demos/push_button_n3_s0_noise20mm.h5"), c0
+assert c0["eval"] == {"horizon": 4, "aggregation": "authors", "branches": "auto",
+                      "sampling_steps": 2}, c0
+if c0["state"] == "started":  # the stopped cell: a checkpoint, its log's last step
+    m = re.fullmatch(r"trained (\d+)/40 steps", c0["detail"])
+    assert m and 5 <= int(m.group(1)) < 40, c0
+else:
+    assert c0["state"] == "done", c0
+assert c1["state"] == "to run" and "detail" not in c1, c1
+EOF
+echo "plan: ok"
+
 # ---- run: resumes cell 0, runs cell 1, reports
 "$d3p" study run two.yaml -o out --jobs 2 --threads 1 > run1.txt 2> run1.err || fail "study run: $(cat run1.err)"
 grep -q "2/2 cells done" run1.txt || fail "report after run: $(cat run1.txt)"
@@ -117,6 +141,17 @@ assert steps == list(range(5, 41, 5)), steps
 EOF
 for c in out/cells/*/cell.json; do [[ -f $c ]] || fail "missing $c"; done
 echo "run + resume: ok"
+# plan names the very run folders and demo file the cells used, and their counts
+"$d3p" study plan two.yaml -o out --json > plan1.json || fail "study plan after run"
+$py - <<'EOF' || fail "plan1.json"
+import json
+for c in json.load(open("plan1.json"))["cell_list"]:
+    j = json.load(open(f"out/cells/{c['id']}/cell.json"))
+    assert c["state"] == "done", c
+    assert c["train_dir"] == j["train_dir"] and c["demo_file"] == j["demo_file"], (c, j)
+    want = ", ".join(f"{m} {e['successes']}/{e['episodes']}" for m, e in j["eval"].items())
+    assert c["detail"] == want, (c["detail"], want)
+EOF
 
 # ---- a finished study reruns nothing; a deleted cell.json reruns that cell alone
 before=$(stat -c %Y out/cells/*/cell.json | tr '\n' ' ')
