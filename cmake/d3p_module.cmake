@@ -13,8 +13,10 @@ endfunction()
 # d3p_test(MODULE SOURCES ... DEPS ...): one GoogleTest executable per module, labelled MODULE.
 function(d3p_test module)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
-  add_executable(${module}_test ${T_SOURCES})
-  target_link_libraries(${module}_test PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
+  # tests/support/test_main.cc, not GTest::gtest_main: each test process gets its own
+  # temporary folder, removed when its tests pass.
+  add_executable(${module}_test ${T_SOURCES} ${PROJECT_SOURCE_DIR}/tests/support/test_main.cc)
+  target_link_libraries(${module}_test PRIVATE ${T_DEPS} GTest::gtest)
   target_compile_definitions(${module}_test PRIVATE
     D3P_SOURCE_DIR="${PROJECT_SOURCE_DIR}" D3P_BINARY_DIR="${CMAKE_BINARY_DIR}")
   gtest_discover_tests(${module}_test PROPERTIES LABELS ${module} DISCOVERY_TIMEOUT 60)
