@@ -308,6 +308,13 @@ std::string SelfExe() {
   return p.string();
 }
 
+// Whether two study file texts are the same study whatever their comments and layout
+// (compared as parsed YAML): an edited comment (a corrected time estimate) must not strand a
+// half-run study.
+bool SameStudy(const std::string& a, const std::string& b) {
+  return a == b || YAML::Dump(YAML::Load(a)) == YAML::Dump(YAML::Load(b));
+}
+
 // Copies STUDY into DIR/study.yaml, or checks that DIR holds the same study.
 Spec PrepareDir(const std::string& study_file, const std::string& dir) {
   const Spec spec = study::LoadSpec(study_file);
@@ -316,10 +323,8 @@ Spec PrepareDir(const std::string& study_file, const std::string& dir) {
   const std::string copy = dir + "/study.yaml";
   if (fs::exists(copy)) {
     const std::string held = ReadText(copy);
-    // The same study whatever its comments and layout: compared as parsed YAML. An edited
-    // comment (a corrected time estimate) must not strand a half-run study.
     if (held != text) {
-      if (YAML::Dump(YAML::Load(held)) != YAML::Dump(YAML::Load(text)))
+      if (!SameStudy(held, text))
         throw std::invalid_argument(dir + ": holds a different study (" + copy +
                                     " differs from " + study_file + "); use another -o DIR");
       base::WriteFileAtomic(copy, text);  // the folder keeps the newest comments
@@ -527,8 +532,7 @@ void Plan(const std::string& study_file, const std::string& out_dir, bool json, 
   const std::string dir =
       have_dir ? fs::absolute(out_dir).lexically_normal().string() : std::string("DIR");
   if (have_dir && fs::exists(dir + "/study.yaml")) {
-    const std::string held = ReadText(dir + "/study.yaml"), text = ReadText(study_file);
-    if (held != text && YAML::Dump(YAML::Load(held)) != YAML::Dump(YAML::Load(text)))
+    if (!SameStudy(ReadText(dir + "/study.yaml"), ReadText(study_file)))
       throw std::invalid_argument(dir + ": holds a different study (" + dir +
                                   "/study.yaml differs from " + study_file + ")");
   }
