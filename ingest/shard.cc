@@ -87,8 +87,7 @@ struct ShardSet {
   std::vector<std::pair<std::string, std::vector<int64_t>>> splits;
 };
 
-ShardSet BuildSet(const std::vector<std::string>& paths, bool sharded_update) {
-  if (paths.empty()) throw std::invalid_argument("merge: no shards given");
+std::vector<Shard> ReadShards(const std::vector<std::string>& paths) {
   std::vector<Shard> shards;
   for (const std::string& p : paths) {
     Shard s;
@@ -102,119 +101,166 @@ ShardSet BuildSet(const std::vector<std::string>& paths, bool sharded_update) {
     s.shard = s.prov["shard"];
     shards.push_back(std::move(s));
   }
+  return shards;
+}
+
+// The shards by index, checked to be one N, each index once, none missing (but the empty
+// blocks of a sharded update).
+std::map<int, const Shard*> IndexShards(const std::vector<Shard>& shards, bool sharded_update) {
+  const int count = shards.front().shard.at("count").get<int>();
+  std::map<int, const Shard*> by_index;
+  for (const Shard& s : shards) {
+    if (s.shard.at("count").get<int>() != count)
+      throw std::invalid_argument(Name(s) + " and " + Name(shards.front()) +
+                                  " are not shards of one conversion (different N)");
+    int index = s.shard.at("index").get<int>();
+    auto [it, fresh] = by_index.emplace(index, &s);
+    if (!fresh)
+      throw std::invalid_argument("shard " + std::to_string(index) + "/" + std::to_string(count) +
+                                  " given twice: " + it->second->path + " and " + s.path);
+  }
+  std::string missing;
+  const size_t listed_all = shards.front().shard.at("listed").get<size_t>();
+  for (int i = 0; i < count; ++i) {
+    if (by_index.count(i)) continue;
+    auto [a, b] = internal::ShardRange(listed_all, i, count);
+    if (sharded_update && a == b) continue;  // an empty block: no file was written
+    missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+  }
+  if (!missing.empty())
+    throw std::invalid_argument("incomplete shard set: " + std::to_string(shards.size()) + " of " +
+                                std::to_string(count) + " shards given, missing " + missing +
+                                " (of 0.." + std::to_string(count - 1) + ")");
+  return by_index;
+}
+
+// What every shard must share with the first one (s0, the lowest index).
+struct Reference {
+  const Shard* s0;
+  size_t listed;
+  json opened;
+  size_t common;  // unreadable inputs every shard lists (those before the blocks)
+  json skipped0;
+};
+
+Reference ReadReference(const Shard& s0) {
+  Reference r{&s0, s0.shard.at("listed").get<size_t>(), s0.shard.at("opened"),
+              s0.shard.at("common_skipped").get<size_t>(), s0.prov.at("skipped")};
+  if (r.skipped0.size() < r.common)
+    throw std::invalid_argument(Name(s0) + ": damaged shard record");
+  return r;
+}
+
+// Checks that shard `index` of `count` comes from the conversion of ref.s0 and holds its block.
+void CheckSameConversion(const Shard& s, const Reference& ref, int index, int count) {
+  const Shard& s0 = *ref.s0;
+  const size_t listed = ref.listed, common = ref.common;
+  const json &opened = ref.opened, &skipped0 = ref.skipped0;
+  auto differs = [&](const std::string& what) {
+    return std::invalid_argument(Name(s) + " and " + Name(s0) +
+                                 " come from different conversions: " + what + " differ");
+  };
+  if (s.prov.at("version") != s0.prov.at("version")) throw differs("d3p versions");
+  if (s.prov.value("since", json()) != s0.prov.value("since", json()))
+    throw differs("--since bases");
+  if (CommonOptions(s.prov) != CommonOptions(s0.prov)) throw differs("ingest options");
+  if (s.shard.at("opened") != opened || s.shard.at("listed").get<size_t>() != listed)
+    throw differs("input lists");
+  const json& sk = s.prov.at("skipped");
+  if (s.shard.at("common_skipped").get<size_t>() != common || sk.size() < common ||
+      !std::equal(sk.begin(), sk.begin() + static_cast<long>(common), skipped0.begin()))
+    throw differs("unreadable inputs");
+  auto [first, end] = internal::ShardRange(listed, index, count);
+  if (s.shard.at("first").get<size_t>() != first || s.shard.at("end").get<size_t>() != end)
+    throw std::invalid_argument(Name(s) + ": damaged shard record (block " +
+                                s.shard.at("first").dump() + ".." + s.shard.at("end").dump() +
+                                ", expected " + std::to_string(first) + ".." + std::to_string(end) +
+                                ")");
+}
+
+// The unsharded conversion's records, gathered shard by shard in index order.
+struct Gathered {
+  std::vector<json> inputs;  // fingerprint per opened input id
+  json episodes = json::array();
+  json skipped;
+  std::vector<std::pair<std::string, std::vector<int64_t>>> splits;
+  std::vector<std::string> ordered;
+  int64_t offset = 0;  // episodes before this shard
+};
+
+// Appends one shard's inputs, episodes, unreadable inputs (past the `common` ones every shard
+// lists) and splits (episode ids shifted by the episodes before it).
+void Gather(const Shard& s, size_t common, Gathered* g) {
+  const json& sk = s.prov.at("skipped");
+  const json& ids = s.shard.at("input_ids");
+  const json& fps = s.prov.at("inputs");
+  if (ids.size() != fps.size()) throw std::invalid_argument(Name(s) + ": damaged shard record");
+  for (size_t k = 0; k < ids.size(); ++k) {
+    size_t id = ids[k].get<size_t>();
+    if (id >= g->inputs.size() || !g->inputs[id].is_null())
+      throw std::invalid_argument(Name(s) + ": damaged shard record (input id " +
+                                  std::to_string(id) + ")");
+    g->inputs[id] = fps[k];
+  }
+  const json& eps = s.prov.at("episodes");
+  if (eps.size() != s.info.episodes.size())
+    throw std::invalid_argument(Name(s) + ": provenance lists " + std::to_string(eps.size()) +
+                                " episodes, the file holds " +
+                                std::to_string(s.info.episodes.size()));
+  for (const json& e : eps) g->episodes.push_back(e);
+  for (auto it = sk.begin() + static_cast<long>(common); it != sk.end(); ++it)
+    g->skipped.push_back(*it);
+  for (const json& name : s.shard.at("split_order")) {
+    const std::string n = name.get<std::string>();
+    auto src = std::find_if(s.info.splits.begin(), s.info.splits.end(),
+                            [&](const auto& x) { return x.first == n; });
+    if (src == s.info.splits.end())
+      throw std::invalid_argument(Name(s) + ": split '" + n + "' missing from /splits");
+    auto dst = std::find_if(g->splits.begin(), g->splits.end(),
+                            [&](const auto& x) { return x.first == n; });
+    if (dst == g->splits.end()) dst = g->splits.insert(g->splits.end(), {n, {}});
+    for (int64_t id : src->second) dst->second.push_back(id + g->offset);
+  }
+  g->offset += static_cast<int64_t>(s.info.episodes.size());
+  g->ordered.push_back(s.path);
+}
+
+ShardSet BuildSet(const std::vector<std::string>& paths, bool sharded_update) {
+  if (paths.empty()) throw std::invalid_argument("merge: no shards given");
+  std::vector<Shard> shards = ReadShards(paths);
   try {
     const int count = shards.front().shard.at("count").get<int>();
-    std::map<int, const Shard*> by_index;
-    for (const Shard& s : shards) {
-      if (s.shard.at("count").get<int>() != count)
-        throw std::invalid_argument(Name(s) + " and " + Name(shards.front()) +
-                                    " are not shards of one conversion (different N)");
-      int index = s.shard.at("index").get<int>();
-      auto [it, fresh] = by_index.emplace(index, &s);
-      if (!fresh)
-        throw std::invalid_argument("shard " + std::to_string(index) + "/" + std::to_string(count) +
-                                    " given twice: " + it->second->path + " and " + s.path);
-    }
-    std::string missing;
-    const size_t listed_all = shards.front().shard.at("listed").get<size_t>();
-    for (int i = 0; i < count; ++i) {
-      if (by_index.count(i)) continue;
-      auto [a, b] = internal::ShardRange(listed_all, i, count);
-      if (sharded_update && a == b) continue;  // an empty block: no file was written
-      missing += (missing.empty() ? "" : ", ") + std::to_string(i);
-    }
-    if (!missing.empty())
-      throw std::invalid_argument("incomplete shard set: " + std::to_string(shards.size()) +
-                                  " of " + std::to_string(count) + " shards given, missing " +
-                                  missing + " (of 0.." + std::to_string(count - 1) + ")");
+    const std::map<int, const Shard*> by_index = IndexShards(shards, sharded_update);
 
-    const Shard& s0 = *by_index.begin()->second;
-    const size_t listed = s0.shard.at("listed").get<size_t>();
-    const json opened = s0.shard.at("opened");
-    const size_t common = s0.shard.at("common_skipped").get<size_t>();
-    const json skipped0 = s0.prov.at("skipped");
-    if (skipped0.size() < common) throw std::invalid_argument(Name(s0) + ": damaged shard record");
-    std::vector<json> inputs(opened.size());
-    json episodes = json::array();
-    json skipped(skipped0.begin(), skipped0.begin() + static_cast<long>(common));
-    std::vector<std::pair<std::string, std::vector<int64_t>>> splits;
-    std::vector<std::string> ordered;
-    int64_t offset = 0;
+    const Reference ref = ReadReference(*by_index.begin()->second);
+    Gathered g;
+    g.inputs.resize(ref.opened.size());
+    g.skipped = json(ref.skipped0.begin(), ref.skipped0.begin() + static_cast<long>(ref.common));
     for (const auto& [index, sp] : by_index) {
-      const Shard& s = *sp;
-      auto differs = [&](const std::string& what) {
-        return std::invalid_argument(Name(s) + " and " + Name(s0) +
-                                     " come from different conversions: " + what + " differ");
-      };
-      if (s.prov.at("version") != s0.prov.at("version")) throw differs("d3p versions");
-      if (s.prov.value("since", json()) != s0.prov.value("since", json()))
-        throw differs("--since bases");
-      if (CommonOptions(s.prov) != CommonOptions(s0.prov)) throw differs("ingest options");
-      if (s.shard.at("opened") != opened || s.shard.at("listed").get<size_t>() != listed)
-        throw differs("input lists");
-      const json& sk = s.prov.at("skipped");
-      if (s.shard.at("common_skipped").get<size_t>() != common || sk.size() < common ||
-          !std::equal(sk.begin(), sk.begin() + static_cast<long>(common), skipped0.begin()))
-        throw differs("unreadable inputs");
-      auto [first, end] = internal::ShardRange(listed, index, count);
-      if (s.shard.at("first").get<size_t>() != first || s.shard.at("end").get<size_t>() != end)
-        throw std::invalid_argument(Name(s) + ": damaged shard record (block " +
-                                    s.shard.at("first").dump() + ".." + s.shard.at("end").dump() +
-                                    ", expected " + std::to_string(first) + ".." +
-                                    std::to_string(end) + ")");
-      const json& ids = s.shard.at("input_ids");
-      const json& fps = s.prov.at("inputs");
-      if (ids.size() != fps.size()) throw std::invalid_argument(Name(s) + ": damaged shard record");
-      for (size_t k = 0; k < ids.size(); ++k) {
-        size_t id = ids[k].get<size_t>();
-        if (id >= inputs.size() || !inputs[id].is_null())
-          throw std::invalid_argument(Name(s) + ": damaged shard record (input id " +
-                                      std::to_string(id) + ")");
-        inputs[id] = fps[k];
-      }
-      const json& eps = s.prov.at("episodes");
-      if (eps.size() != s.info.episodes.size())
-        throw std::invalid_argument(Name(s) + ": provenance lists " + std::to_string(eps.size()) +
-                                    " episodes, the file holds " +
-                                    std::to_string(s.info.episodes.size()));
-      for (const json& e : eps) episodes.push_back(e);
-      for (auto it = sk.begin() + static_cast<long>(common); it != sk.end(); ++it)
-        skipped.push_back(*it);
-      for (const json& name : s.shard.at("split_order")) {
-        const std::string n = name.get<std::string>();
-        auto src = std::find_if(s.info.splits.begin(), s.info.splits.end(),
-                                [&](const auto& x) { return x.first == n; });
-        if (src == s.info.splits.end())
-          throw std::invalid_argument(Name(s) + ": split '" + n + "' missing from /splits");
-        auto dst =
-            std::find_if(splits.begin(), splits.end(), [&](const auto& x) { return x.first == n; });
-        if (dst == splits.end()) dst = splits.insert(splits.end(), {n, {}});
-        for (int64_t id : src->second) dst->second.push_back(id + offset);
-      }
-      offset += static_cast<int64_t>(s.info.episodes.size());
-      ordered.push_back(s.path);
+      CheckSameConversion(*sp, ref, index, count);
+      Gather(*sp, ref.common, &g);
     }
 
     // Every opened input is fingerprinted by the one shard that owns it.
     json kept = json::array();
-    for (size_t id = 0; id < inputs.size(); ++id) {
-      if (!inputs[id].is_null()) {
-        kept.push_back(inputs[id]);
+    for (size_t id = 0; id < g.inputs.size(); ++id) {
+      if (!g.inputs[id].is_null()) {
+        kept.push_back(g.inputs[id]);
         continue;
       }
       throw std::invalid_argument(
-          "no shard fingerprinted input " + opened[id].dump() +
+          "no shard fingerprinted input " + ref.opened[id].dump() +
           (sharded_update ? " (is a shard missing?)" : " (damaged shard records)"));
     }
     ShardSet set;
-    set.prov = s0.prov;
+    set.prov = ref.s0->prov;
     set.prov.erase("shard");
     set.prov["options"]["shard"] = {0, 1};
     set.prov["inputs"] = kept;
-    set.prov["episodes"] = episodes;
-    set.prov["skipped"] = skipped;
-    set.ordered = ordered;
-    set.splits = splits;
+    set.prov["episodes"] = g.episodes;
+    set.prov["skipped"] = g.skipped;
+    set.ordered = g.ordered;
+    set.splits = g.splits;
     return set;
   } catch (const json::exception& e) {
     throw std::invalid_argument("merge: damaged shard record among the inputs: " +

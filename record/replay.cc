@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <functional>
 #include <map>
 #include <stdexcept>
 #include <thread>
@@ -60,6 +61,97 @@ bool ReadSample(const std::vector<uint8_t>& blob, const RosType& type, void* sam
   return true;
 }
 
+using Log = std::function<void(const std::string&)>;
+
+bool Stopped(const ReplayOptions& o) { return o.stop && o.stop->load(); }
+
+// Why a recording topic is not published; empty when it is.
+std::string SkipReason(const ingest::TopicMeta& tm, const RosType* type, const ReplayOptions& o) {
+  bool selected =
+      o.topics.empty() || std::find(o.topics.begin(), o.topics.end(), tm.name) != o.topics.end();
+  if (!selected) return "not selected";
+  if (tm.encoding != "cdr")
+    return "encoding " + tm.encoding + " (replay-dds publishes ROS 2 CDR messages)";
+  if (!type) return "type " + tm.type + " has no IDL in d3p";
+  if (tm.name.empty() || tm.name[0] != '/') return "topic name is not absolute";
+  return "";
+}
+
+// A DDS writer for `name` with the ROS sensor-data profile (best effort) or reliable, keep-all.
+dds_entity_t CreateWriter(dds_entity_t pp, const std::string& name, const RosType& type,
+                          bool best_effort) {
+  dds_entity_t topic =
+      dds_create_topic(pp, type.desc, internal::DdsTopicName(name).c_str(), nullptr, nullptr);
+  if (topic < 0)
+    throw std::runtime_error(name + ": cannot create the DDS topic: " + internal::DdsError(topic));
+  dds_qos_t* q = dds_create_qos();
+  if (best_effort) {  // the ROS sensor-data profile
+    dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 5);
+  } else {
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+    dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+  }
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  dds_entity_t wr = dds_create_writer(pp, topic, q, nullptr);
+  dds_delete_qos(q);
+  if (wr < 0)
+    throw std::runtime_error(name + ": cannot create the DDS writer: " + internal::DdsError(wr));
+  return wr;
+}
+
+// Waits (up to o.wait_s) for subscribers so that the first messages are not published into
+// the void.
+void WaitForSubscribers(const std::vector<Out>& outs, const ReplayOptions& o, const Log& log) {
+  if (o.wait_s <= 0) return;
+  auto until = std::chrono::steady_clock::now() +
+               std::chrono::milliseconds(static_cast<int64_t>(o.wait_s * 1000));
+  for (;;) {
+    bool all = true;
+    for (const Out& out : outs) {
+      dds_publication_matched_status_t st;
+      all = all && dds_get_publication_matched_status(out.writer, &st) == 0 && st.current_count > 0;
+    }
+    if (all || std::chrono::steady_clock::now() >= until || Stopped(o)) {
+      if (!all)
+        log("warning: not every topic has a subscriber after " + std::to_string(o.wait_s) +
+            " s; publishing anyway");
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+// Publishes `msgs` once (or until stopped) on their original timing scaled by o.rate.
+void PublishPass(const std::vector<Msg>& msgs, std::vector<Out>* outs, const ReplayOptions& o,
+                 const Log& log, std::vector<char>* scratch, ReplayReport* report) {
+  const auto pass_start = std::chrono::steady_clock::now();
+  const int64_t first = msgs.empty() ? 0 : msgs.front().log_ns;
+  for (const Msg& m : msgs) {
+    if (Stopped(o)) break;
+    if (o.rate > 0) {
+      auto due =
+          pass_start + std::chrono::nanoseconds(static_cast<int64_t>((m.log_ns - first) / o.rate));
+      std::this_thread::sleep_until(due);
+    }
+    Out& out = (*outs)[m.writer];
+    void* sample = std::calloc(1, out.type->desc->m_size);
+    if (!ReadSample(m.bytes, *out.type, sample, scratch)) {
+      std::free(sample);
+      ++report->malformed;
+      log("warning: " + out.topic + ": message at log time " + std::to_string(m.log_ns) +
+          " ns is not valid CDR for " + out.type->ros_name + "; not sent");
+      continue;
+    }
+    dds_return_t rc = dds_write_ts(out.writer, sample, m.log_ns);
+    dds_sample_free(sample, out.type->desc, DDS_FREE_ALL);
+    if (rc != DDS_RETCODE_OK)
+      throw std::runtime_error(out.topic + ": write failed: " + internal::DdsError(rc));
+    ++out.published;
+    ++report->published;
+  }
+}
+
 }  // namespace
 
 ReplayReport Replay(const ReplayOptions& o) {
@@ -80,45 +172,15 @@ ReplayReport Replay(const ReplayOptions& o) {
     if (it != writer_of.end()) return it->second;
     const ingest::TopicMeta& tm = rec->topics()[t];
     int w = -1;
-    std::string why;
     const RosType* type = ingest::NormalizeType(tm.type).empty()
                               ? nullptr
                               : internal::FindRosType(ingest::NormalizeType(tm.type));
-    bool selected =
-        o.topics.empty() || std::find(o.topics.begin(), o.topics.end(), tm.name) != o.topics.end();
-    if (!selected) {
-      why = "not selected";
-    } else if (tm.encoding != "cdr") {
-      why = "encoding " + tm.encoding + " (replay-dds publishes ROS 2 CDR messages)";
-    } else if (!type) {
-      why = "type " + tm.type + " has no IDL in d3p";
-    } else if (tm.name.empty() || tm.name[0] != '/') {
-      why = "topic name is not absolute";
-    }
+    const std::string why = SkipReason(tm, type, o);
     if (why.empty()) {
       for (size_t i = 0; i < outs.size(); ++i)
         if (outs[i].topic == tm.name) w = static_cast<int>(i);
       if (w < 0) {
-        dds_entity_t topic = dds_create_topic(
-            pp.get(), type->desc, internal::DdsTopicName(tm.name).c_str(), nullptr, nullptr);
-        if (topic < 0)
-          throw std::runtime_error(tm.name +
-                                   ": cannot create the DDS topic: " + internal::DdsError(topic));
-        dds_qos_t* q = dds_create_qos();
-        if (o.best_effort) {  // the ROS sensor-data profile
-          dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
-          dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 5);
-        } else {
-          dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
-          dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
-        }
-        dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-        dds_entity_t wr = dds_create_writer(pp.get(), topic, q, nullptr);
-        dds_delete_qos(q);
-        if (wr < 0)
-          throw std::runtime_error(tm.name +
-                                   ": cannot create the DDS writer: " + internal::DdsError(wr));
-        outs.push_back({tm.name, type, wr});
+        outs.push_back({tm.name, type, CreateWriter(pp.get(), tm.name, *type, o.best_effort)});
         w = static_cast<int>(outs.size() - 1);
       }
     } else if (std::find_if(report.skipped.begin(), report.skipped.end(),
@@ -145,58 +207,14 @@ ReplayReport Replay(const ReplayOptions& o) {
   std::stable_sort(msgs.begin(), msgs.end(),
                    [](const Msg& a, const Msg& b) { return a.log_ns < b.log_ns; });
 
-  // Wait for subscribers so that the first messages are not published into the void.
-  if (o.wait_s > 0) {
-    auto until = std::chrono::steady_clock::now() +
-                 std::chrono::milliseconds(static_cast<int64_t>(o.wait_s * 1000));
-    for (;;) {
-      bool all = true;
-      for (const Out& out : outs) {
-        dds_publication_matched_status_t st;
-        all =
-            all && dds_get_publication_matched_status(out.writer, &st) == 0 && st.current_count > 0;
-      }
-      if (all || std::chrono::steady_clock::now() >= until || (o.stop && o.stop->load())) {
-        if (!all)
-          log("warning: not every topic has a subscriber after " + std::to_string(o.wait_s) +
-              " s; publishing anyway");
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-  }
-
+  WaitForSubscribers(outs, o, log);
   log("publishing " + std::to_string(msgs.size()) + " messages on " + std::to_string(outs.size()) +
       " topics (domain " + std::to_string(domain) + ")");
   std::vector<char> scratch;
   const auto t_start = std::chrono::steady_clock::now();
   do {
-    const auto pass_start = std::chrono::steady_clock::now();
-    const int64_t first = msgs.empty() ? 0 : msgs.front().log_ns;
-    for (const Msg& m : msgs) {
-      if (o.stop && o.stop->load()) break;
-      if (o.rate > 0) {
-        auto due = pass_start +
-                   std::chrono::nanoseconds(static_cast<int64_t>((m.log_ns - first) / o.rate));
-        std::this_thread::sleep_until(due);
-      }
-      Out& out = outs[m.writer];
-      void* sample = std::calloc(1, out.type->desc->m_size);
-      if (!ReadSample(m.bytes, *out.type, sample, &scratch)) {
-        std::free(sample);
-        ++report.malformed;
-        log("warning: " + out.topic + ": message at log time " + std::to_string(m.log_ns) +
-            " ns is not valid CDR for " + out.type->ros_name + "; not sent");
-        continue;
-      }
-      dds_return_t rc = dds_write_ts(out.writer, sample, m.log_ns);
-      dds_sample_free(sample, out.type->desc, DDS_FREE_ALL);
-      if (rc != DDS_RETCODE_OK)
-        throw std::runtime_error(out.topic + ": write failed: " + internal::DdsError(rc));
-      ++out.published;
-      ++report.published;
-    }
-  } while (o.loop && !(o.stop && o.stop->load()));
+    PublishPass(msgs, &outs, o, log, &scratch, &report);
+  } while (o.loop && !Stopped(o));
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   // Reliable writers: let the readers acknowledge everything before the participant goes.

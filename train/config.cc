@@ -396,8 +396,12 @@ std::string ConfigToYaml(const TrainConfig& config) {
   return std::string(e.c_str()) + "\n";
 }
 
-void ValidateConfig(const TrainConfig& c) {
-  using namespace internal;
+namespace internal {
+namespace {
+
+// At least one camera, an image size the encoder can halve, every count, width and rate
+// positive and every weight >= 0.
+void CheckSigns(const TrainConfig& c) {
   if (c.cameras.empty()) throw std::invalid_argument("config key 'cameras': needs >= 1 camera");
   if (c.image_size < 32 || c.image_size % 32 != 0)
     throw std::invalid_argument("config key 'image_size': must be a multiple of 32 >= 32, got " +
@@ -438,6 +442,9 @@ void ValidateConfig(const TrainConfig& c) {
                       {"qpos_dim", c.qpos_dim},
                       {"action_dim", c.action_dim}})
     NonNegative(k, v);
+}
+
+void CheckBounds(const TrainConfig& c) {
   // Sanity bounds (docs/train.md, "Limits"): far above any preset, low enough that a typo
   // cannot ask for terabytes.
   for (auto [k, v, most] :
@@ -473,6 +480,10 @@ void ValidateConfig(const TrainConfig& c) {
     throw std::invalid_argument("config key 'down_dims': at most " + std::to_string(kMaxLevels) +
                                 " levels, got " + std::to_string(c.down_dims.size()));
   for (int d : c.down_dims) AtMost("down_dims", d, kMaxWidth);
+}
+
+// The network's shape: group norms, odd kernels, and the width the two branches share.
+void CheckModelShape(const TrainConfig& c) {
   if (c.mu > 1) throw std::invalid_argument("config key 'mu': must be in [0, 1]");
   if (c.switch_prob < 0 || c.switch_prob > 1)
     throw std::invalid_argument("config key 'switch_prob': must be in [0, 1]");
@@ -496,7 +507,11 @@ void ValidateConfig(const TrainConfig& c) {
     throw std::invalid_argument(
         "config key 'fused_condition': 'concat' has another width than "
         "the visual condition; use it with branches 'fused'");
-  // The LSTM ablation.
+}
+
+// The LSTM ablation.
+void CheckLstm(const TrainConfig& c) {
+  using model::Branches;
   if (c.visual_condition == model::VisualCondition::kLstm) {
     Positive("lstm_frames", c.lstm_frames);
     Positive("lstm_stride", c.lstm_stride);
@@ -519,6 +534,9 @@ void ValidateConfig(const TrainConfig& c) {
           "'lstm' visual condition is not supported (the student is "
           "trained on single frames); distill a D3P teacher");
   }
+}
+
+void CheckDistillation(const TrainConfig& c) {
   // Consistency distillation (docs/distill.md).
   Positive("cm_solver_steps", c.cm_solver_steps);
   Positive("consistency_steps", c.consistency_steps);
@@ -554,6 +572,18 @@ void ValidateConfig(const TrainConfig& c) {
           "config key 'teacher': a distillation run (student_down_dims "
           "set) needs the teacher run; use `d3p distill TEACHER_RUN`");
   }
+}
+
+}  // namespace
+}  // namespace internal
+
+void ValidateConfig(const TrainConfig& c) {
+  using namespace internal;
+  CheckSigns(c);
+  CheckBounds(c);
+  CheckModelShape(c);
+  CheckLstm(c);
+  CheckDistillation(c);
 }
 
 }  // namespace d3p::train
