@@ -99,10 +99,8 @@ T Field(const nlohmann::json& j, const char* key, const std::string& where) {
   }
 }
 
-}  // namespace
-
-BundleInfo ReadBundleInfo(const std::string& bundle) {
-  const std::string where = (fs::path(bundle) / kJson).string();
+// BUNDLE/bundle.json parsed: a JSON object of format d3p-bundle (`where` names the file).
+nlohmann::json ReadBundleJson(const std::string& bundle, const std::string& where) {
   if (!fs::is_directory(bundle))
     throw std::runtime_error(bundle + ": not a bundle folder (d3p export RUN -o BUNDLE makes one)");
   nlohmann::json j = nlohmann::json::parse(ReadText(where), nullptr, false);
@@ -111,62 +109,72 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   if (j.value("format", "") != "d3p-bundle")
     throw std::runtime_error(where + ": format is '" + j.value("format", "") +
                              "', expected 'd3p-bundle'");
-  BundleInfo b;
-  b.path = bundle;
-  b.format_version = Field<int>(j, "format_version", where);
-  if (b.format_version > kBundleFormatVersion || b.format_version < 1)
-    throw std::runtime_error(where + ": format_version " + std::to_string(b.format_version) +
+  return j;
+}
+
+// bundle.json's top-level numbers and names into *b; returns its "system", parsed later.
+std::string ReadTopFields(const nlohmann::json& j, const std::string& where, BundleInfo* b) {
+  b->format_version = Field<int>(j, "format_version", where);
+  if (b->format_version > kBundleFormatVersion || b->format_version < 1)
+    throw std::runtime_error(where + ": format_version " + std::to_string(b->format_version) +
                              " is not readable by this build (reads 1.." +
                              std::to_string(kBundleFormatVersion) + "; " +
                              j.value("created_by", std::string("unknown writer")) + ")");
-  b.created_by = Field<std::string>(j, "created_by", where);
+  b->created_by = Field<std::string>(j, "created_by", where);
   const std::string system = Field<std::string>(j, "system", where);
-  b.cameras = Field<std::vector<std::string>>(j, "cameras", where);
-  b.image_size = Field<int>(j, "image_size", where);
-  b.qpos_dim = Field<int>(j, "qpos_dim", where);
-  b.action_dim = Field<int>(j, "action_dim", where);
-  b.horizon = Field<int>(j, "horizon", where);
-  b.chunk = Field<int>(j, "chunk", where);
-  b.diffusion_steps = Field<int>(j, "diffusion_steps", where);
-  b.fps = Field<double>(j, "fps", where);
-  if (j.contains("data_image_size")) b.data_image_size = Field<int>(j, "data_image_size", where);
+  b->cameras = Field<std::vector<std::string>>(j, "cameras", where);
+  b->image_size = Field<int>(j, "image_size", where);
+  b->qpos_dim = Field<int>(j, "qpos_dim", where);
+  b->action_dim = Field<int>(j, "action_dim", where);
+  b->horizon = Field<int>(j, "horizon", where);
+  b->chunk = Field<int>(j, "chunk", where);
+  b->diffusion_steps = Field<int>(j, "diffusion_steps", where);
+  b->fps = Field<double>(j, "fps", where);
+  if (j.contains("data_image_size")) b->data_image_size = Field<int>(j, "data_image_size", where);
   if (j.contains("prediction")) {
     const std::string prediction = Field<std::string>(j, "prediction", where);
     try {
-      b.prediction = model::ParsePrediction(prediction);
+      b->prediction = model::ParsePrediction(prediction);
     } catch (const std::invalid_argument&) {
       throw std::runtime_error(where + ": prediction '" + prediction +
                                "' is not epsilon or sample");
     }
   }
-  if (j.contains("sampling_steps")) b.sampling_steps = Field<int>(j, "sampling_steps", where);
+  if (j.contains("sampling_steps")) b->sampling_steps = Field<int>(j, "sampling_steps", where);
+  return system;
+}
+
+// bundle.json's normalization, provenance, weights and member files into *b; returns the
+// path of its config file.
+std::string ReadSections(const nlohmann::json& j, const std::string& bundle,
+                         const std::string& where, BundleInfo* b) {
   const auto norm = Field<nlohmann::json>(j, "normalization", where);
   const auto q = Field<nlohmann::json>(norm, "qpos", where + " normalization");
   const auto a = Field<nlohmann::json>(norm, "action", where + " normalization");
-  b.qpos_center = Field<std::vector<float>>(q, "center", where + " normalization.qpos");
-  b.qpos_range = Field<std::vector<float>>(q, "range", where + " normalization.qpos");
-  b.action_center = Field<std::vector<float>>(a, "center", where + " normalization.action");
-  b.action_range = Field<std::vector<float>>(a, "range", where + " normalization.action");
+  b->qpos_center = Field<std::vector<float>>(q, "center", where + " normalization.qpos");
+  b->qpos_range = Field<std::vector<float>>(q, "range", where + " normalization.qpos");
+  b->action_center = Field<std::vector<float>>(a, "center", where + " normalization.action");
+  b->action_range = Field<std::vector<float>>(a, "range", where + " normalization.action");
   const auto prov = Field<nlohmann::json>(j, "provenance", where);
-  b.dataset = Field<std::string>(prov, "dataset", where + " provenance");
-  b.dataset_fingerprint = Field<std::string>(prov, "dataset_fingerprint", where + " provenance");
-  b.train_step = Field<int64_t>(prov, "train_step", where + " provenance");
+  b->dataset = Field<std::string>(prov, "dataset", where + " provenance");
+  b->dataset_fingerprint = Field<std::string>(prov, "dataset_fingerprint", where + " provenance");
+  b->train_step = Field<int64_t>(prov, "train_step", where + " provenance");
   const auto w = Field<nlohmann::json>(j, "weights", where);
-  b.parameters = Field<int64_t>(w, "values", where + " weights");
-  if (w.contains("file")) b.weights_file = Field<std::string>(w, "file", where + " weights");
-  MemberFile(bundle, b.weights_file, where, "weights.file");
-  if (j.contains("config")) b.config_file = Field<std::string>(j, "config", where);
-  const std::string config_path = MemberFile(bundle, b.config_file, where, "config");
+  b->parameters = Field<int64_t>(w, "values", where + " weights");
+  if (w.contains("file")) b->weights_file = Field<std::string>(w, "file", where + " weights");
+  MemberFile(bundle, b->weights_file, where, "weights.file");
+  if (j.contains("config")) b->config_file = Field<std::string>(j, "config", where);
+  const std::string config_path = MemberFile(bundle, b->config_file, where, "config");
   if (j.contains("onnx"))
     for (const char* k : {"encoder", "denoiser"}) {
-      b.onnx.push_back(Field<std::string>(j["onnx"], k, where + " onnx"));
-      MemberFile(bundle, b.onnx.back(), where, std::string("onnx.") + k);
+      b->onnx.push_back(Field<std::string>(j["onnx"], k, where + " onnx"));
+      MemberFile(bundle, b->onnx.back(), where, std::string("onnx.") + k);
     }
-  try {
-    b.system = model::ParseBranches(system);
-  } catch (const std::invalid_argument&) {
-    throw std::runtime_error(where + ": system '" + system + "' is not dual, fused or visual");
-  }
+  return config_path;
+}
+
+// The values of a parsed bundle.json within their limits and consistent with each other.
+void CheckBundleValues(const BundleInfo& b, const std::string& where) {
   if (b.cameras.empty()) throw std::runtime_error(where + ": no cameras");
   auto positive = [&](const char* k, int v, int most) {
     if (v < 1 || v > most)
@@ -207,6 +215,23 @@ BundleInfo ReadBundleInfo(const std::string& bundle) {
   };
   ranges("qpos.range", b.qpos_range);
   ranges("action.range", b.action_range);
+}
+
+}  // namespace
+
+BundleInfo ReadBundleInfo(const std::string& bundle) {
+  const std::string where = (fs::path(bundle) / kJson).string();
+  const nlohmann::json j = ReadBundleJson(bundle, where);
+  BundleInfo b;
+  b.path = bundle;
+  const std::string system = ReadTopFields(j, where, &b);
+  const std::string config_path = ReadSections(j, bundle, where, &b);
+  try {
+    b.system = model::ParseBranches(system);
+  } catch (const std::invalid_argument&) {
+    throw std::runtime_error(where + ": system '" + system + "' is not dual, fused or visual");
+  }
+  CheckBundleValues(b, where);
   b.config_yaml = ReadText(config_path);
   return b;
 }
@@ -388,35 +413,122 @@ void DatasetFacts(const ExportOptions& o, const internal::LoadedRun& run, Bundle
   *source = o.horizon > 0 ? "--horizon" : "dataset " + path;
 }
 
+// Refuses an output that is (or holds) the run, or that exists and is not a bundle: the
+// bundle replaces OUT as a whole.
+void CheckOutput(const ExportOptions& o) {
+  const fs::path out(o.out);
+  const std::string ckpt =
+      fs::is_directory(o.run) ? (fs::path(o.run) / "checkpoint.pt").string() : o.run;
+  std::error_code ec1, ec2;
+  const fs::path run_abs = fs::weakly_canonical(fs::absolute(o.run), ec1);
+  const fs::path out_abs = fs::weakly_canonical(fs::absolute(out), ec2);
+  bool inside = !ec1 && !ec2;
+  if (inside) {
+    auto a = out_abs.begin();
+    auto r = run_abs.begin();
+    for (; a != out_abs.end() && r != run_abs.end() && *a == *r; ++a, ++r) {
+    }
+    inside = a == out_abs.end() || (std::next(a) == out_abs.end() && a->empty());
+  }
+  if (base::SameFile(o.out, o.run) || base::SameFile(o.out, ckpt) || inside)
+    throw std::invalid_argument(o.out + ": is (or holds) the run being exported (" + o.run +
+                                "); write the bundle to another folder");
+  if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
+    throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
+}
+
+// The bundle's facts that come from the run (its config and checkpoint state).
+void InfoFromRun(const internal::LoadedRun& run, bool student, BundleInfo* b) {
+  b->format_version = kBundleFormatVersion;
+  b->created_by = base::Version();
+  b->system = run.config.branches;
+  b->cameras = run.config.cameras;
+  b->image_size = run.config.image_size;
+  b->qpos_dim = run.state.qpos_dim;
+  b->action_dim = run.state.action_dim;
+  b->chunk = run.state.chunk;
+  b->diffusion_steps = run.config.diffusion_steps;
+  b->prediction = run.config.prediction;
+  if (student) b->sampling_steps = run.config.consistency_steps;
+  b->qpos_center = run.state.qpos_norm.center;
+  b->qpos_range = run.state.qpos_norm.range;
+  b->action_center = run.state.action_norm.center;
+  b->action_range = run.state.action_norm.range;
+  b->config_yaml = train::ConfigToYaml(run.config);
+  b->dataset = run.config.data;
+  b->dataset_fingerprint = run.state.fingerprint;
+  b->train_step = run.state.step;
+}
+
+// bundle.json up to its provenance (the "onnx" entry, when there is one, comes after).
+nlohmann::ordered_json BundleJson(const ExportOptions& o, const internal::LoadedRun& run,
+                                  const ExportResult& r, bool student, const std::string& teacher,
+                                  int64_t tensors) {
+  const BundleInfo& b = r.info;
+  nlohmann::ordered_json j;
+  j["format"] = "d3p-bundle";
+  j["format_version"] = b.format_version;
+  j["created_by"] = b.created_by;
+  j["system"] = model::Name(b.system);
+  j["cameras"] = b.cameras;
+  j["image_size"] = b.image_size;
+  j["qpos_dim"] = b.qpos_dim;
+  j["action_dim"] = b.action_dim;
+  j["horizon"] = b.horizon;
+  j["chunk"] = b.chunk;
+  j["diffusion_steps"] = b.diffusion_steps;
+  if (student) {
+    j["prediction"] = model::Name(b.prediction);
+    j["sampling_steps"] = b.sampling_steps;
+  }
+  j["fps"] = b.fps;
+  if (b.data_image_size > 0) j["data_image_size"] = b.data_image_size;
+  j["normalization"] = {{"rule", "x_n = (x - center) / range"},
+                        {"qpos", {{"center", b.qpos_center}, {"range", b.qpos_range}}},
+                        {"action", {{"center", b.action_center}, {"range", b.action_range}}}};
+  j["weights"] = {{"file", kWeights},
+                  {"dtype", "F32"},
+                  {"tensors", tensors},
+                  {"values", b.parameters},
+                  {"ema", !student}};
+  j["config"] = kConfig;
+  j["provenance"] = {{"dataset", b.dataset},
+                     {"dataset_fingerprint", b.dataset_fingerprint},
+                     {"train_step", b.train_step},
+                     {"ema_updates", run.state.ema_updates},
+                     {"run", o.run},
+                     {"horizon_source", r.horizon_source},
+                     {"d3p_version", b.created_by}};
+  if (student) j["provenance"]["teacher"] = teacher;
+  return j;
+}
+
+// Writes the ONNX graphs into `folder` (their names into b->onnx); returns bundle.json's
+// "onnx" entry.
+nlohmann::ordered_json WriteOnnxFiles(const internal::LoadedRun& run, bool student,
+                                      const std::string& folder, BundleInfo* b) {
+  internal::LoadedBundle lb;
+  lb.info = *b;
+  lb.config = run.config;
+  lb.model = run.ema;
+  b->onnx = internal::WriteOnnx(lb, folder);
+  return {
+      {"encoder", b->onnx[0]},
+      {"denoiser", b->onnx[1]},
+      {"opset", 17},
+      {"encoder_inputs",
+       {"images [N, V, 3, S, S] float in [0, 1]", "qpos [N, Dq] raw (normalised inside)"}},
+      {"denoiser_inputs", {"x [B, l, Da]", "k [B] int64", "cond [B, C]"}},
+      {"denoiser_output", student ? "x0 [B, l, Da] (a consistency student)" : "eps [B, l, Da]"}};
+}
+
 }  // namespace
 
 ExportResult ExportBundle(const ExportOptions& o) {
   if (o.run.empty()) throw std::invalid_argument("export: no run folder given");
   if (o.out.empty()) throw std::invalid_argument("export: no output bundle given (-o)");
   if (o.horizon < 0) throw std::invalid_argument("--horizon must be >= 1");
-  const fs::path out(o.out);
-  // The output is never the run: not its folder, not its checkpoint, not a folder holding it
-  // (the bundle replaces OUT as a whole).
-  const std::string ckpt =
-      fs::is_directory(o.run) ? (fs::path(o.run) / "checkpoint.pt").string() : o.run;
-  {
-    std::error_code ec1, ec2;
-    const fs::path run_abs = fs::weakly_canonical(fs::absolute(o.run), ec1);
-    const fs::path out_abs = fs::weakly_canonical(fs::absolute(out), ec2);
-    bool inside = !ec1 && !ec2;
-    if (inside) {
-      auto a = out_abs.begin();
-      auto r = run_abs.begin();
-      for (; a != out_abs.end() && r != run_abs.end() && *a == *r; ++a, ++r) {
-      }
-      inside = a == out_abs.end() || (std::next(a) == out_abs.end() && a->empty());
-    }
-    if (base::SameFile(o.out, o.run) || base::SameFile(o.out, ckpt) || inside)
-      throw std::invalid_argument(o.out + ": is (or holds) the run being exported (" + o.run +
-                                  "); write the bundle to another folder");
-  }
-  if (fs::exists(out) && !(fs::is_directory(out) && (fs::exists(out / kJson) || fs::is_empty(out))))
-    throw std::invalid_argument(o.out + ": exists and is not a d3p bundle; not replacing it");
+  CheckOutput(o);
   internal::LoadedRun run = internal::LoadRun(o.run);
   if (o.onnx) internal::CheckOnnxExportable(run.config);
   const bool student = !run.config.student_down_dims.empty();
@@ -426,25 +538,7 @@ ExportResult ExportBundle(const ExportOptions& o) {
   ExportResult r;
   BundleInfo& b = r.info;
   b.path = o.out;
-  b.format_version = kBundleFormatVersion;
-  b.created_by = base::Version();
-  b.system = run.config.branches;
-  b.cameras = run.config.cameras;
-  b.image_size = run.config.image_size;
-  b.qpos_dim = run.state.qpos_dim;
-  b.action_dim = run.state.action_dim;
-  b.chunk = run.state.chunk;
-  b.diffusion_steps = run.config.diffusion_steps;
-  b.prediction = run.config.prediction;
-  if (student) b.sampling_steps = run.config.consistency_steps;
-  b.qpos_center = run.state.qpos_norm.center;
-  b.qpos_range = run.state.qpos_norm.range;
-  b.action_center = run.state.action_norm.center;
-  b.action_range = run.state.action_norm.range;
-  b.config_yaml = train::ConfigToYaml(run.config);
-  b.dataset = run.config.data;
-  b.dataset_fingerprint = run.state.fingerprint;
-  b.train_step = run.state.step;
+  InfoFromRun(run, student, &b);
   DatasetFacts(o, run, &b, &r.horizon_source);
   if (b.horizon > b.chunk)
     throw std::invalid_argument("--horizon " + std::to_string(b.horizon) + " exceeds the chunk " +
@@ -463,60 +557,11 @@ ExportResult ExportBundle(const ExportOptions& o) {
         {{"format", "d3p-bundle-weights"}, {"format_version", "1"}, {"created_by", b.created_by}});
     tensors.clear();
     WriteText((tmp / kConfig).string(), b.config_yaml);
-    nlohmann::ordered_json j;
-    j["format"] = "d3p-bundle";
-    j["format_version"] = b.format_version;
-    j["created_by"] = b.created_by;
-    j["system"] = model::Name(b.system);
-    j["cameras"] = b.cameras;
-    j["image_size"] = b.image_size;
-    j["qpos_dim"] = b.qpos_dim;
-    j["action_dim"] = b.action_dim;
-    j["horizon"] = b.horizon;
-    j["chunk"] = b.chunk;
-    j["diffusion_steps"] = b.diffusion_steps;
-    if (student) {
-      j["prediction"] = model::Name(b.prediction);
-      j["sampling_steps"] = b.sampling_steps;
-    }
-    j["fps"] = b.fps;
-    if (b.data_image_size > 0) j["data_image_size"] = b.data_image_size;
-    j["normalization"] = {{"rule", "x_n = (x - center) / range"},
-                          {"qpos", {{"center", b.qpos_center}, {"range", b.qpos_range}}},
-                          {"action", {{"center", b.action_center}, {"range", b.action_range}}}};
-    j["weights"] = {{"file", kWeights},
-                    {"dtype", "F32"},
-                    {"tensors", count},
-                    {"values", b.parameters},
-                    {"ema", !student}};
-    j["config"] = kConfig;
-    j["provenance"] = {{"dataset", b.dataset},
-                       {"dataset_fingerprint", b.dataset_fingerprint},
-                       {"train_step", b.train_step},
-                       {"ema_updates", run.state.ema_updates},
-                       {"run", o.run},
-                       {"horizon_source", r.horizon_source},
-                       {"d3p_version", b.created_by}};
-    if (student) j["provenance"]["teacher"] = teacher;
-    if (o.onnx) {
-      internal::LoadedBundle lb;
-      lb.info = b;
-      lb.config = run.config;
-      lb.model = run.ema;
-      b.onnx = internal::WriteOnnx(lb, tmp.string());
-      j["onnx"] = {
-          {"encoder", b.onnx[0]},
-          {"denoiser", b.onnx[1]},
-          {"opset", 17},
-          {"encoder_inputs",
-           {"images [N, V, 3, S, S] float in [0, 1]", "qpos [N, Dq] raw (normalised inside)"}},
-          {"denoiser_inputs", {"x [B, l, Da]", "k [B] int64", "cond [B, C]"}},
-          {"denoiser_output",
-           student ? "x0 [B, l, Da] (a consistency student)" : "eps [B, l, Da]"}};
-    }
+    nlohmann::ordered_json j = BundleJson(o, run, r, student, teacher, count);
+    if (o.onnx) j["onnx"] = WriteOnnxFiles(run, student, tmp.string(), &b);
     WriteText((tmp / kJson).string(), j.dump(2) + "\n");
   });
-  for (const auto& e : fs::directory_iterator(out))
+  for (const auto& e : fs::directory_iterator(fs::path(o.out)))
     r.files.emplace_back(e.path().filename().string(), int64_t(fs::file_size(e.path())));
   std::sort(r.files.begin(), r.files.end());
   return r;

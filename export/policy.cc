@@ -43,11 +43,9 @@ std::vector<float> ToVector(const torch::Tensor& t) {
   return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
 }
 
-std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
-  auto p = std::make_unique<Policy::Impl>();
-  const BundleInfo& info = b.info;
-  // A bad value is an error naming the option, never a silent fall-back to the default (0 and
-  // -1 are the documented "the bundle's" / "the authors'" values, nothing below them).
+// A bad value is an error naming the option, never a silent fall-back to the default (0 and
+// -1 are the documented "the bundle's" / "the authors'" values, nothing below them).
+void CheckOptionMinima(const PolicyOptions& o) {
   auto at_least = [](const char* key, long long v, long long lo, const char* zero) {
     if (v < lo)
       throw std::invalid_argument(std::string(key) + " " + std::to_string(v) +
@@ -59,26 +57,22 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
            " (-1 = the authors' h/2+1, 0 = off)");
   at_least("smooth_order (--smooth-order)", o.smooth_order, 0, "");
   at_least("threads (--threads)", o.threads, 0, " (0 = torch's default)");
-  p->o = o;
-  if (o.device == model::Device::kCuda) {
-    if (!torch::cuda::is_available())
-      throw std::invalid_argument("device 'cuda': this LibTorch build has no CUDA device");
-    p->device = torch::Device(torch::kCUDA);
-  }
-  if (o.threads > 0) torch::set_num_threads(o.threads);
-  // Branches.
+}
+
+// The branch ids sampled per query (0 visual, 1 fused), of those the bundle's system has.
+std::vector<int> SampledBranches(const BundleInfo& info, const PolicyOptions& o) {
   const std::string system = model::Name(info.system);
   const std::string mode = o.branches == BranchChoice::kAuto ? system : Name(o.branches);
   if (info.system != model::Branches::kDual && mode != system)
     throw std::invalid_argument("branches '" + mode + "': the bundle's system is '" + system +
                                 "' (one branch only)");
-  if (mode == "dual")
-    p->sampled = {0, 1};
-  else if (mode == "visual")
-    p->sampled = {0};
-  else
-    p->sampled = {1};
-  // Aggregation.
+  if (mode == "dual") return {0, 1};
+  if (mode == "visual") return {0};
+  return {1};
+}
+
+// Sets p->horizon and p->aggregator.
+void SetAggregation(const BundleInfo& info, const PolicyOptions& o, Policy::Impl* p) {
   AggregatorOptions ao;
   ao.chunk = info.chunk;
   p->horizon = o.horizon > 0 ? o.horizon : info.horizon;
@@ -104,7 +98,10 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
       break;
   }
   p->aggregator = std::make_unique<Aggregator>(ao, info.action_dim);
-  // Sampling.
+}
+
+// Sets p->timesteps, the test samples and the noise schedule.
+void SetSampling(const BundleInfo& info, const PolicyOptions& o, Policy::Impl* p) {
   const int steps = o.sampling_steps > 0      ? o.sampling_steps
                     : info.sampling_steps > 0 ? info.sampling_steps
                                               : info.diffusion_steps;
@@ -118,7 +115,10 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   p->alphas_cumprod = torch::tensor(std::vector<float>(p->schedule.alphas_cumprod.begin(),
                                                        p->schedule.alphas_cumprod.end()))
                           .to(p->device);
-  // Smoothing.
+}
+
+// Sets p->window and p->order (the Savitzky-Golay smoothing of a plan).
+void SetSmoothing(const PolicyOptions& o, Policy::Impl* p) {
   p->window = o.smooth_window;
   p->order = o.smooth_order;
   if (p->window < 0) {
@@ -130,6 +130,23 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   if (p->window > 1 && (p->order < 0 || p->order >= p->window))
     throw std::invalid_argument("smooth_order " + std::to_string(p->order) + " must be in [0, " +
                                 std::to_string(p->window) + ")");
+}
+
+std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
+  auto p = std::make_unique<Policy::Impl>();
+  const BundleInfo& info = b.info;
+  CheckOptionMinima(o);
+  p->o = o;
+  if (o.device == model::Device::kCuda) {
+    if (!torch::cuda::is_available())
+      throw std::invalid_argument("device 'cuda': this LibTorch build has no CUDA device");
+    p->device = torch::Device(torch::kCUDA);
+  }
+  if (o.threads > 0) torch::set_num_threads(o.threads);
+  p->sampled = SampledBranches(info, o);
+  SetAggregation(info, o, p.get());
+  SetSampling(info, o, p.get());
+  SetSmoothing(o, p.get());
   const model::ModelConfig& mc = b.model->config;
   if (model::UsesHistory(mc) && p->sampled.front() == 0) {
     if (mc.lstm_stride % p->horizon != 0)
@@ -146,6 +163,87 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   p->b.model->eval();
   p->gen = at::make_generator<at::CPUGeneratorImpl>(o.seed);
   return p;
+}
+
+// The observation's qpos: the bundle's width, every value finite.
+void CheckQpos(const Observation& obs, const BundleInfo& info) {
+  if (static_cast<int>(obs.qpos.size()) != info.qpos_dim)
+    throw std::invalid_argument("observation: qpos has " + std::to_string(obs.qpos.size()) +
+                                " values, the bundle needs " + std::to_string(info.qpos_dim));
+  for (size_t d = 0; d < obs.qpos.size(); ++d)
+    if (!std::isfinite(obs.qpos[d]))
+      throw std::invalid_argument("observation: qpos[" + std::to_string(d) + "] is not finite");
+}
+
+// The LSTM condition's earlier frames [1, F - 1, Z] for this query's z.
+torch::Tensor PastZ(const Policy::Impl& p, const torch::Tensor& z) {
+  // Frame t - k stride is the query k * history_every back; before the episode's first
+  // query, that first query's frame (training pads the same way, with frame 0).
+  const int frames = p.b.model->config.lstm_frames;
+  std::vector<torch::Tensor> seq;
+  for (int k = frames - 1; k >= 1; --k) {
+    const size_t back = size_t(k) * p.history_every;
+    seq.push_back(p.past_z.empty()          ? z
+                  : back <= p.past_z.size() ? p.past_z[p.past_z.size() - back]
+                                            : p.past_z.front());
+  }
+  return torch::stack(seq, 1);  // [1, F - 1, Z]
+}
+
+// Keeps z for the LSTM condition of later queries (the last (lstm_frames - 1) * history_every).
+void RememberZ(Policy::Impl& p, const torch::Tensor& z) {
+  p.past_z.push_back(z);
+  const size_t keep = size_t(p.b.model->config.lstm_frames - 1) * p.history_every;
+  while (p.past_z.size() > keep) p.past_z.pop_front();
+}
+
+// The fused condition of z and the normalised qpos.
+torch::Tensor FusedCondition(Policy::Impl& p, const torch::Tensor& z, const Observation& obs) {
+  const BundleInfo& info = p.b.info;
+  std::vector<float> qn(info.qpos_dim);
+  for (int d = 0; d < info.qpos_dim; ++d)
+    qn[d] = (obs.qpos[d] - info.qpos_center[d]) / info.qpos_range[d];
+  return p.b.model->Fuse(z, torch::tensor(qn).reshape({1, info.qpos_dim}).to(p.device));
+}
+
+// This query's random draws, on the policy's device.
+QueryDraws Draws(Policy::Impl& p, int nb) {
+  const BundleInfo& info = p.b.info;
+  const bool x0 = p.b.model->config.prediction == model::Prediction::kSample;
+  QueryDraws d = MakeQueryDraws(p.gen, nb, static_cast<int>(p.timesteps.size()), info.chunk,
+                                info.action_dim, p.o.test_samples,
+                                x0 ? static_cast<int>(p.timesteps.size()) : info.diffusion_steps);
+  if (p.device.is_cuda()) {
+    d.x_init = d.x_init.to(p.device);
+    d.step = d.step.to(p.device);
+    d.k = d.k.to(p.device);
+    d.eps = d.eps.to(p.device);
+  }
+  return d;
+}
+
+// r->actions from r->unsmoothed: smoothed from the previous plan's last row (the first plan
+// of an episode from the current proprio), then remembered as the next plan's anchor.
+void SmoothActions(Policy::Impl& p, const Observation& obs, ActResult* r) {
+  const BundleInfo& info = p.b.info;
+  const int l = info.chunk, da = info.action_dim;
+  if (p.window > 1) {
+    std::vector<float> anchor;
+    std::vector<int> skip;
+    if (p.first) {  // the current proprio (actions are joint positions), gripper unsmoothed
+      anchor = info.qpos_dim == da
+                   ? obs.qpos
+                   : std::vector<float>(r->unsmoothed.begin(), r->unsmoothed.begin() + da);
+      skip = {da - 1};
+    } else {
+      anchor = p.last_row;
+    }
+    r->actions = SmoothPlan(r->unsmoothed, l, da, anchor, p.window, p.order, skip);
+  } else {
+    r->actions = r->unsmoothed;
+  }
+  p.first = false;
+  p.last_row.assign(r->actions.end() - da, r->actions.end());
 }
 
 }  // namespace
@@ -187,13 +285,7 @@ ActResult Policy::Act(const Observation& obs) {
     if (cuda) torch::cuda::synchronize();
     return std::chrono::steady_clock::now();
   };
-  // Check everything before any state changes.
-  if (static_cast<int>(obs.qpos.size()) != info.qpos_dim)
-    throw std::invalid_argument("observation: qpos has " + std::to_string(obs.qpos.size()) +
-                                " values, the bundle needs " + std::to_string(info.qpos_dim));
-  for (size_t d = 0; d < obs.qpos.size(); ++d)
-    if (!std::isfinite(obs.qpos[d]))
-      throw std::invalid_argument("observation: qpos[" + std::to_string(d) + "] is not finite");
+  CheckQpos(obs, info);  // everything is checked before any state changes
   torch::InferenceMode guard;
   const auto t0 = now();
   torch::Tensor images = ObservationImages(obs, info).to(p.device);
@@ -214,41 +306,17 @@ ActResult Policy::Act(const Observation& obs) {
     torch::Tensor f_u;
     if (!model->latent_policy.is_empty()) f_u = model->Latent(z);
     torch::Tensor z_past;
-    if (p.history_every > 0) {
-      // Frame t - k stride is the query k * history_every back; before the episode's first
-      // query, that first query's frame (training pads the same way, with frame 0).
-      const int frames = model->config.lstm_frames;
-      std::vector<torch::Tensor> seq;
-      for (int k = frames - 1; k >= 1; --k) {
-        const size_t back = size_t(k) * p.history_every;
-        seq.push_back(p.past_z.empty()          ? z
-                      : back <= p.past_z.size() ? p.past_z[p.past_z.size() - back]
-                                                : p.past_z.front());
-      }
-      z_past = torch::stack(seq, 1);  // [1, F - 1, Z]
-    }
+    if (p.history_every > 0) z_past = PastZ(p, z);
     visual = model->VisualCondition(z, f_u, z_past);
   }
   const auto t2 = now();
   if (need_fused || (need_visual && quirk)) {
-    std::vector<float> qn(info.qpos_dim);
-    for (int d = 0; d < info.qpos_dim; ++d)
-      qn[d] = (obs.qpos[d] - info.qpos_center[d]) / info.qpos_range[d];
-    fused = model->Fuse(z, torch::tensor(qn).reshape({1, info.qpos_dim}).to(p.device));
+    fused = FusedCondition(p, z, obs);
     if (need_visual && quirk) visual = fused;
   }
   const auto t3 = now();
   torch::Tensor cond = nb == 2 ? torch::cat({visual, fused}) : (need_visual ? visual : fused);
-  const bool x0 = model->config.prediction == model::Prediction::kSample;
-  QueryDraws d =
-      MakeQueryDraws(p.gen, nb, static_cast<int>(p.timesteps.size()), l, da, p.o.test_samples,
-                     x0 ? static_cast<int>(p.timesteps.size()) : info.diffusion_steps);
-  if (cuda) {
-    d.x_init = d.x_init.to(p.device);
-    d.step = d.step.to(p.device);
-    d.k = d.k.to(p.device);
-    d.eps = d.eps.to(p.device);
-  }
+  QueryDraws d = Draws(p, nb);
   torch::Tensor chunks = p.o.batched ? SampleBatched(model, cond, d, p.timesteps, p.schedule)
                                      : SampleSequential(model, cond, d, p.timesteps, p.schedule);
   const auto t4 = now();
@@ -267,28 +335,8 @@ ActResult Policy::Act(const Observation& obs) {
   };
   r.unsmoothed = plan.actions;
   denorm(r.unsmoothed);
-  if (p.window > 1) {
-    std::vector<float> anchor;
-    std::vector<int> skip;
-    if (p.first) {  // the current proprio (actions are joint positions), gripper unsmoothed
-      anchor = info.qpos_dim == da
-                   ? obs.qpos
-                   : std::vector<float>(r.unsmoothed.begin(), r.unsmoothed.begin() + da);
-      skip = {da - 1};
-    } else {
-      anchor = p.last_row;
-    }
-    r.actions = SmoothPlan(r.unsmoothed, l, da, anchor, p.window, p.order, skip);
-  } else {
-    r.actions = r.unsmoothed;
-  }
-  p.first = false;
-  p.last_row.assign(r.actions.end() - da, r.actions.end());
-  if (p.history_every > 0) {
-    p.past_z.push_back(z);
-    const size_t keep = size_t(model->config.lstm_frames - 1) * p.history_every;
-    while (p.past_z.size() > keep) p.past_z.pop_front();
-  }
+  SmoothActions(p, obs, &r);
+  if (p.history_every > 0) RememberZ(p, z);
   r.branch.resize(l);
   for (int c = 0; c < l; ++c) r.branch[c] = p.sampled[plan.branch[c]];
   r.age = plan.age;
