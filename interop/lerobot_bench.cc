@@ -73,6 +73,116 @@ std::vector<std::string> Mp4s(const std::string& dir) {
   return v;
 }
 
+// The synthetic dataset both directions convert, and its frames and episodes in memory.
+struct BenchInput {
+  std::string dir, synth;  // the work folder, its synthetic.h5
+  dataset::DatasetInfo info;
+  int W = 0, H = 0;
+  std::vector<std::vector<uint8_t>> frames;  // per camera, [N, H, W, 3]
+  std::vector<dataset::Episode> episodes;    // the same frames, for the writer bound
+};
+
+BenchInput MakeInput(const BenchConvertOptions& o, const std::string& dir) {
+  BenchInput in;
+  in.dir = dir;
+  in.synth = dir + "/synthetic.h5";
+  dataset::SyntheticOptions so;
+  so.episodes = o.episodes;
+  so.min_frames = so.max_frames = o.frames;
+  so.height = so.width = o.image_size;
+  dataset::WriterOptions wo;
+  wo.fps = so.fps;
+  dataset::WriteSyntheticDataset(in.synth, so, wo);
+  dataset::Reader reader(in.synth);
+  in.info = reader.info();
+  const int64_t N = in.info.num_frames;
+  const int C = static_cast<int>(in.info.cameras.size());
+  in.H = in.W = o.image_size;
+  const size_t frame = static_cast<size_t>(in.H) * in.W * 3;
+  in.frames.assign(C, std::vector<uint8_t>(frame * N));
+  {
+    std::vector<uint8_t> img;
+    for (int c = 0; c < C; ++c)
+      for (int64_t i = 0; i < N; ++i) {
+        reader.ReadImage(c, i, &img);
+        std::copy(img.begin(), img.end(), in.frames[c].begin() + frame * i);
+      }
+  }
+  for (int e = 0; e < o.episodes; ++e) in.episodes.push_back(dataset::MakeSyntheticEpisode(so, e));
+  return in;
+}
+
+// One codec's rates: every repeat measures each rate once, the result holds their medians.
+BenchCodecResult BenchCodec(const char* codec, const BenchConvertOptions& o, const BenchInput& in) {
+  const int64_t N = in.info.num_frames;
+  const int C = static_cast<int>(in.info.cameras.size());
+  const double cf = static_cast<double>(N * C);
+  const std::string& dir = in.dir;
+  BenchCodecResult r;
+  r.codec = codec;
+  video::EncodeOptions eo;
+  eo.codec = codec;
+  std::vector<double> bare, exp1, expj, ratio_e, speed_e, dec, imp1, impj, ratio_i, speed_i, rd,
+      ratio_r, wr, bound, ratio_b;
+  const std::string out = dir + "/lerobot-" + codec, outj = out + "-jobs";
+  for (int rep = 0; rep < o.repeats; ++rep) {
+    double s = 0;
+    for (int c = 0; c < C; ++c)
+      s += video::EncodeBare(in.frames[c].data(), N, in.W, in.H, in.info.fps, eo, "bench convert")
+               .seconds;
+    bare.push_back(cf / s);
+    LeRobotWriteOptions lo;
+    lo.codec = codec;
+    lo.overwrite = true;
+    lo.psnr = rep == 0;  // measured apart, below
+    lo.jobs = 1;
+    if (rep == 0) {
+      LeRobotWriteReport pr = ConvertToLeRobot(in.synth, out, lo);
+      double sum = 0;
+      for (const auto& p : pr.psnr_db) sum += p.second;
+      r.psnr_db = pr.psnr_db.empty() ? 0 : sum / pr.psnr_db.size();
+      lo.psnr = false;
+    }
+    LeRobotWriteReport w1 = ConvertToLeRobot(in.synth, out, lo);
+    r.video_bytes = 0;
+    for (const std::string& f : Mp4s(out)) r.video_bytes += static_cast<int64_t>(fs::file_size(f));
+    exp1.push_back(cf / w1.seconds);
+    ratio_e.push_back(exp1.back() / bare.back());
+    lo.jobs = o.jobs;
+    LeRobotWriteReport wj = ConvertToLeRobot(in.synth, outj, lo);
+    expj.push_back(cf / wj.seconds);
+    speed_e.push_back(expj.back() / exp1.back());
+    double ds = 0;
+    for (const std::string& f : Mp4s(out)) ds += video::DecodeBare(f, 1).seconds;
+    dec.push_back(cf / ds);
+    rd.push_back(cf / ReadAll(out));
+    ratio_r.push_back(rd.back() / dec.back());
+    imp1.push_back(cf / Import(out, dir + "/import.h5", 1));
+    ratio_i.push_back(imp1.back() / dec.back());
+    wr.push_back(cf / WriteAll(in.episodes, in.info.fps, dir + "/bare-write.h5"));
+    bound.push_back(1 / (1 / dec.back() + 1 / wr.back()));
+    ratio_b.push_back(imp1.back() / bound.back());
+    impj.push_back(cf / Import(out, dir + "/import-jobs.h5", o.jobs));
+    speed_i.push_back(impj.back() / imp1.back());
+  }
+  r.bare_encode_fps = base::Median(bare);
+  r.export_fps = base::Median(exp1);
+  r.export_ratio = base::Median(ratio_e);
+  r.export_fps_jobs = base::Median(expj);
+  r.export_speedup = base::Median(speed_e);
+  r.bare_decode_fps = base::Median(dec);
+  r.import_fps = base::Median(imp1);
+  r.import_ratio = base::Median(ratio_i);
+  r.bare_write_fps = base::Median(wr);
+  r.import_bound_fps = base::Median(bound);
+  r.import_bound_ratio = base::Median(ratio_b);
+  r.read_fps = base::Median(rd);
+  r.read_ratio = base::Median(ratio_r);
+  r.import_fps_jobs = base::Median(impj);
+  r.import_speedup = base::Median(speed_i);
+  return r;
+}
+
 }  // namespace
 
 BenchConvertResult BenchConvert(const BenchConvertOptions& o) {
@@ -96,99 +206,10 @@ BenchConvertResult BenchConvert(const BenchConvertOptions& o) {
     }
   } cleanup{dir, temp};
 
-  const std::string synth = dir + "/synthetic.h5";
-  dataset::SyntheticOptions so;
-  so.episodes = o.episodes;
-  so.min_frames = so.max_frames = o.frames;
-  so.height = so.width = o.image_size;
-  dataset::WriterOptions wo;
-  wo.fps = so.fps;
-  dataset::WriteSyntheticDataset(synth, so, wo);
-  dataset::Reader reader(synth);
-  const dataset::DatasetInfo& info = reader.info();
-  const int64_t N = info.num_frames;
-  const int C = static_cast<int>(info.cameras.size());
-  const int H = o.image_size, W = o.image_size;
-  const size_t frame = static_cast<size_t>(H) * W * 3;
-  std::vector<std::vector<uint8_t>> frames(C, std::vector<uint8_t>(frame * N));
-  {
-    std::vector<uint8_t> img;
-    for (int c = 0; c < C; ++c)
-      for (int64_t i = 0; i < N; ++i) {
-        reader.ReadImage(c, i, &img);
-        std::copy(img.begin(), img.end(), frames[c].begin() + frame * i);
-      }
-  }
-  std::vector<dataset::Episode> episodes;  // the same frames, for the writer bound
-  for (int e = 0; e < o.episodes; ++e) episodes.push_back(dataset::MakeSyntheticEpisode(so, e));
+  const BenchInput in = MakeInput(o, dir);
   BenchConvertResult result;
-  result.camera_frames = N * C;
-  const double cf = static_cast<double>(N * C);
-  for (const char* codec : {"av1", "h264"}) {
-    BenchCodecResult r;
-    r.codec = codec;
-    video::EncodeOptions eo;
-    eo.codec = codec;
-    std::vector<double> bare, exp1, expj, ratio_e, speed_e, dec, imp1, impj, ratio_i, speed_i, rd,
-        ratio_r, wr, bound, ratio_b;
-    const std::string out = dir + "/lerobot-" + codec, outj = out + "-jobs";
-    for (int rep = 0; rep < o.repeats; ++rep) {
-      double s = 0;
-      for (int c = 0; c < C; ++c)
-        s += video::EncodeBare(frames[c].data(), N, W, H, info.fps, eo, "bench convert").seconds;
-      bare.push_back(cf / s);
-      LeRobotWriteOptions lo;
-      lo.codec = codec;
-      lo.overwrite = true;
-      lo.psnr = rep == 0;  // measured apart, below
-      lo.jobs = 1;
-      if (rep == 0) {
-        LeRobotWriteReport pr = ConvertToLeRobot(synth, out, lo);
-        double sum = 0;
-        for (const auto& p : pr.psnr_db) sum += p.second;
-        r.psnr_db = pr.psnr_db.empty() ? 0 : sum / pr.psnr_db.size();
-        lo.psnr = false;
-      }
-      LeRobotWriteReport w1 = ConvertToLeRobot(synth, out, lo);
-      r.video_bytes = 0;
-      for (const std::string& f : Mp4s(out))
-        r.video_bytes += static_cast<int64_t>(fs::file_size(f));
-      exp1.push_back(cf / w1.seconds);
-      ratio_e.push_back(exp1.back() / bare.back());
-      lo.jobs = o.jobs;
-      LeRobotWriteReport wj = ConvertToLeRobot(synth, outj, lo);
-      expj.push_back(cf / wj.seconds);
-      speed_e.push_back(expj.back() / exp1.back());
-      double ds = 0;
-      for (const std::string& f : Mp4s(out)) ds += video::DecodeBare(f, 1).seconds;
-      dec.push_back(cf / ds);
-      rd.push_back(cf / ReadAll(out));
-      ratio_r.push_back(rd.back() / dec.back());
-      imp1.push_back(cf / Import(out, dir + "/import.h5", 1));
-      ratio_i.push_back(imp1.back() / dec.back());
-      wr.push_back(cf / WriteAll(episodes, info.fps, dir + "/bare-write.h5"));
-      bound.push_back(1 / (1 / dec.back() + 1 / wr.back()));
-      ratio_b.push_back(imp1.back() / bound.back());
-      impj.push_back(cf / Import(out, dir + "/import-jobs.h5", o.jobs));
-      speed_i.push_back(impj.back() / imp1.back());
-    }
-    r.bare_encode_fps = base::Median(bare);
-    r.export_fps = base::Median(exp1);
-    r.export_ratio = base::Median(ratio_e);
-    r.export_fps_jobs = base::Median(expj);
-    r.export_speedup = base::Median(speed_e);
-    r.bare_decode_fps = base::Median(dec);
-    r.import_fps = base::Median(imp1);
-    r.import_ratio = base::Median(ratio_i);
-    r.bare_write_fps = base::Median(wr);
-    r.import_bound_fps = base::Median(bound);
-    r.import_bound_ratio = base::Median(ratio_b);
-    r.read_fps = base::Median(rd);
-    r.read_ratio = base::Median(ratio_r);
-    r.import_fps_jobs = base::Median(impj);
-    r.import_speedup = base::Median(speed_i);
-    result.codecs.push_back(r);
-  }
+  result.camera_frames = in.info.num_frames * static_cast<int>(in.info.cameras.size());
+  for (const char* codec : {"av1", "h264"}) result.codecs.push_back(BenchCodec(codec, o, in));
   return result;
 }
 

@@ -101,13 +101,18 @@ parquet::Column Need(parquet::Reader& r, const std::string& file,
   return r.Read(n);
 }
 
-// A scalar numeric column as int64 (floats must be integral).
-std::vector<int64_t> Ints(const parquet::Column& c, const std::string& where) {
+// Refuses a list column, and a string column (for a column of `expected`).
+void RequireNumbers(const parquet::Column& c, const std::string& where, const char* expected) {
   if (c.info.list)
     throw std::runtime_error(where + ": column " + c.info.name + " is a list, expected a number");
   if (c.info.type == parquet::Type::kString)
-    throw std::runtime_error(where + ": column " + c.info.name +
-                             " holds strings, expected integers");
+    throw std::runtime_error(where + ": column " + c.info.name + " holds strings, expected " +
+                             expected);
+}
+
+// A scalar numeric column as int64 (floats must be integral).
+std::vector<int64_t> Ints(const parquet::Column& c, const std::string& where) {
+  RequireNumbers(c, where, "integers");
   if (!c.f64.empty() || c.info.type == parquet::Type::kFloat ||
       c.info.type == parquet::Type::kDouble) {
     std::vector<int64_t> v;
@@ -119,11 +124,7 @@ std::vector<int64_t> Ints(const parquet::Column& c, const std::string& where) {
 }
 
 std::vector<double> Doubles(const parquet::Column& c, const std::string& where) {
-  if (c.info.list)
-    throw std::runtime_error(where + ": column " + c.info.name + " is a list, expected a number");
-  if (c.info.type == parquet::Type::kString)
-    throw std::runtime_error(where + ": column " + c.info.name +
-                             " holds strings, expected numbers");
+  RequireNumbers(c, where, "numbers");
   if (c.info.type == parquet::Type::kFloat || c.info.type == parquet::Type::kDouble) return c.f64;
   return std::vector<double>(c.i64.begin(), c.i64.end());
 }
@@ -134,6 +135,20 @@ std::vector<std::string> Strings(const parquet::Column& c, int64_t row) {
   if (!c.info.list) return {c.str.at(row)};
   return std::vector<std::string>(c.str.begin() + c.offsets.at(row),
                                   c.str.begin() + c.offsets.at(row + 1));
+}
+
+// Calls on_line(line, n) for each line of `path` (a JSON Lines file) that is not blank, n
+// counting every line from 1.
+template <typename F>
+void ForEachLine(const std::string& path, F on_line) {
+  std::istringstream in(internal::ReadFile(path));
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    on_line(line, n);
+  }
 }
 
 // One data parquet file, the columns ReadEpisode needs, decoded once.
@@ -258,6 +273,15 @@ struct LeRobotReader::Impl {
   void ReadEpisodesV3();
   void ReadEpisodesV2();
   std::shared_ptr<const DataFile> Data(const std::string& path) const;
+
+  // ReadEpisode's parts.
+  std::string DataFilePath(const LeRobotEpisode& ep, const EpisodeLoc& loc) const;
+  std::string VideoFilePath(size_t camera, const LeRobotEpisode& ep, const EpisodeLoc& loc) const;
+  void ReadRows(const DataFile& d, int64_t first, int64_t n, const std::string& where,
+                dataset::Episode* e) const;
+  std::string Source(const LeRobotEpisode& ep, const DataFile& d, int64_t first) const;
+  dataset::CameraFrames ReadCamera(size_t camera, const LeRobotEpisode& ep, const EpisodeLoc& loc,
+                                   const DataFile& d, int64_t first, int64_t n) const;
 };
 
 void LeRobotReader::Impl::ReadInfoJson() {
@@ -454,19 +478,14 @@ void LeRobotReader::Impl::ReadTasks() {
       throw std::runtime_error(pq + ": column " + tasks.info.name + " is not a string column");
     for (size_t i = 0; i < idx.size(); ++i) set(idx[i], tasks.str.at(i), pq);
   } else if (IsFile(jl)) {
-    std::istringstream in(internal::ReadFile(jl));
-    std::string line;
-    int n = 0;
-    while (std::getline(in, line)) {
-      ++n;
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    ForEachLine(jl, [&](const std::string& line, int n) {
       json j = ParseJson(jl + ":" + std::to_string(n), line);
       if (!j.contains("task_index") || !j["task_index"].is_number_integer() ||
           !j.contains("task") || !j["task"].is_string())
         throw std::runtime_error(jl + ": line " + std::to_string(n) +
                                  ": expected {task_index, task}");
       set(j["task_index"].get<int64_t>(), j["task"].get<std::string>(), jl);
-    }
+    });
   }
 }
 
@@ -556,12 +575,7 @@ void LeRobotReader::Impl::ReadEpisodesV2() {
   const std::string jl = dir + "/meta/episodes.jsonl";
   if (!IsFile(jl))
     throw std::runtime_error(dir + ": no meta/episodes.jsonl (the v2.1 episode table)");
-  std::istringstream in(internal::ReadFile(jl));
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  ForEachLine(jl, [&](const std::string& line, int n) {
     const std::string where = jl + ": line " + std::to_string(n);
     json j = ParseJson(where, line);
     if (!j.is_object() || !j.contains("episode_index") || !j["episode_index"].is_number_integer() ||
@@ -580,7 +594,7 @@ void LeRobotReader::Impl::ReadEpisodesV2() {
       loc.videos.push_back({loc.data_chunk, 0, 0, 0});
     info.episodes.push_back(std::move(e));
     locs.push_back(std::move(loc));
-  }
+  });
   if (info.episodes.empty()) throw std::runtime_error(jl + ": lists no episodes");
 }
 
@@ -669,6 +683,133 @@ LeRobotReader::~LeRobotReader() = default;
 
 const LeRobotInfo& LeRobotReader::info() const { return impl_->info; }
 
+// The episode's data parquet file, from data_path.
+std::string LeRobotReader::Impl::DataFilePath(const LeRobotEpisode& ep,
+                                              const EpisodeLoc& loc) const {
+  const std::string chunk_s = std::to_string(loc.data_chunk);
+  return InsideDataset(info.dir,
+                       FormatTemplate(data_path, {{"chunk_index", chunk_s},
+                                                  {"file_index", std::to_string(loc.data_file)},
+                                                  {"episode_chunk", chunk_s},
+                                                  {"episode_index", std::to_string(ep.index)}}),
+                       info.dir + "/meta/info.json", "data_path");
+}
+
+// The episode's MP4 of camera `camera`, from video_path.
+std::string LeRobotReader::Impl::VideoFilePath(size_t camera, const LeRobotEpisode& ep,
+                                               const EpisodeLoc& loc) const {
+  const EpisodeLoc::Video& v = loc.videos[camera];
+  const std::string vchunk = std::to_string(v.chunk);
+  return InsideDataset(info.dir,
+                       FormatTemplate(video_path, {{"video_key", info.cameras[camera].second},
+                                                   {"chunk_index", vchunk},
+                                                   {"file_index", std::to_string(v.file)},
+                                                   {"episode_chunk", vchunk},
+                                                   {"episode_index", std::to_string(ep.index)}}),
+                       info.dir + "/meta/info.json", "video_path");
+}
+
+// Rows [first, first + n) of `d` as the episode's qpos, actions, timestamps and success.
+void LeRobotReader::Impl::ReadRows(const DataFile& d, int64_t first, int64_t n,
+                                   const std::string& where, dataset::Episode* e) const {
+  e->num_frames = n;
+  e->qpos_dim = info.state_dim;
+  e->action_dim = info.action_dim;
+  e->qpos.reserve(static_cast<size_t>(n) * e->qpos_dim);
+  e->action.reserve(static_cast<size_t>(n) * e->action_dim);
+  e->timestamp_ns.reserve(n);
+  for (int64_t t = 0; t < n; ++t) {
+    AppendRow(d.state, first + t, e->qpos_dim, where, &e->qpos);
+    AppendRow(d.action, first + t, e->action_dim, where, &e->action);
+    const double ts = d.timestamp.at(first + t);
+    if (!std::isfinite(ts))
+      throw std::runtime_error(where + ": frame " + std::to_string(t) +
+                               ": timestamp is not finite");
+    // On the fps grid within LeRobot's tolerance_s (1e-4 s), as LeRobot reads it: frame k at
+    // exactly k / fps (float32 seconds would put frame 1 at 10 Hz at 100000001 ns).
+    const double k = std::round(ts * info.fps);
+    e->timestamp_ns.push_back(std::abs(ts - k / info.fps) <= 1e-4
+                                  ? static_cast<int64_t>(std::llround(k * 1e9 / info.fps))
+                                  : static_cast<int64_t>(std::llround(ts * 1e9)));
+  }
+  if (!d.success.empty()) {
+    e->success = 0;
+    for (int64_t t = 0; t < n; ++t)
+      if (d.success[first + t]) e->success = 1;
+  }
+}
+
+// "DIR#episode_N [task: A | B]": the tasks of the episode table, else of its first row's
+// task_index.
+std::string LeRobotReader::Impl::Source(const LeRobotEpisode& ep, const DataFile& d,
+                                        int64_t first) const {
+  std::vector<std::string> tasks = ep.tasks;
+  if (tasks.empty() && !d.task_index.empty()) {
+    const int64_t ti = d.task_index[first];
+    if (ti >= 0 && ti < static_cast<int64_t>(task_names.size())) tasks.push_back(task_names[ti]);
+  }
+  std::string source = info.dir + "#episode_" + std::to_string(ep.index);
+  if (!tasks.empty()) {
+    std::string joined;
+    for (const std::string& t : tasks) joined += (joined.empty() ? "" : " | ") + t;
+    source += " [task: " + joined + "]";
+  }
+  return source;
+}
+
+// The episode's n frames of camera `camera`, looked up in its MP4 by timestamp.
+dataset::CameraFrames LeRobotReader::Impl::ReadCamera(size_t camera, const LeRobotEpisode& ep,
+                                                      const EpisodeLoc& loc, const DataFile& d,
+                                                      int64_t first, int64_t n) const {
+  const size_t c = camera;
+  const auto& [name, key] = info.cameras[c];
+  const EpisodeLoc::Video& v = loc.videos[c];
+  const std::string idx = std::to_string(ep.index);
+  const std::string path = VideoFilePath(c, ep, loc);
+  if (!IsFile(path))
+    throw std::runtime_error(path + ": no such video file (episode " + idx + ", camera " + key +
+                             ")");
+  std::unique_ptr<video::Reader> r = TakeVideo(path);
+  const int h = r->height(), w = r->width();
+  if (h != camera_height[c] || w != camera_width[c])
+    throw std::runtime_error(path + ": frames are " + std::to_string(w) + "x" + std::to_string(h) +
+                             ", meta/info.json says " + key + " is " +
+                             std::to_string(camera_width[c]) + "x" +
+                             std::to_string(camera_height[c]));
+  dataset::CameraFrames cam;
+  cam.name = name;
+  cam.height = h;
+  cam.width = w;
+  const size_t frame = static_cast<size_t>(h) * w * 3;
+  auto no_frame = [&](int64_t t, double at) {
+    return std::runtime_error(path + ": episode " + idx + " frame " + std::to_string(t) + " at " +
+                              std::to_string(at) + " s: no frame there (the video has " +
+                              std::to_string(r->frames()) + " frames at " +
+                              std::to_string(r->fps()) + " fps; truncated?)");
+  };
+  // Every frame the episode needs is in the video before its pixels are allocated (a
+  // 5000-frame episode whose MP4 holds one frame is refused, not allocated first).
+  for (int64_t t = 0; t < n; ++t) {
+    const double at = v.from_s + d.timestamp[first + t];
+    try {
+      r->IndexAt(at);
+    } catch (const std::out_of_range&) {
+      throw no_frame(t, at);
+    }
+  }
+  cam.pixels.resize(frame * n);
+  for (int64_t t = 0; t < n; ++t) {
+    const double at = v.from_s + d.timestamp[first + t];
+    try {
+      r->ReadAt(at, cam.pixels.data() + frame * t);
+    } catch (const std::out_of_range&) {
+      throw no_frame(t, at);
+    }
+  }
+  ReturnVideo(path, std::move(r));
+  return cam;
+}
+
 dataset::Episode LeRobotReader::ReadEpisode(size_t i) const {
   const Impl& m = *impl_;
   if (i >= m.info.episodes.size())
@@ -677,18 +818,9 @@ dataset::Episode LeRobotReader::ReadEpisode(size_t i) const {
                             " episodes)");
   const LeRobotEpisode& ep = m.info.episodes[i];
   const EpisodeLoc& loc = m.locs[i];
-  const std::string idx = std::to_string(ep.index);
-  const std::string chunk_s = std::to_string(loc.data_chunk);
-  const std::string info_json = m.info.dir + "/meta/info.json";
-  const std::string data =
-      InsideDataset(m.info.dir,
-                    FormatTemplate(m.data_path, {{"chunk_index", chunk_s},
-                                                 {"file_index", std::to_string(loc.data_file)},
-                                                 {"episode_chunk", chunk_s},
-                                                 {"episode_index", idx}}),
-                    info_json, "data_path");
+  const std::string data = m.DataFilePath(ep, loc);
   std::shared_ptr<const DataFile> d = m.Data(data);
-  const std::string where = data + ": episode " + idx;
+  const std::string where = data + ": episode " + std::to_string(ep.index);
   auto rows = d->episodes.find(ep.index);
   if (rows == d->episodes.end())
     throw std::runtime_error(where + ": no rows with this episode_index");
@@ -697,98 +829,10 @@ dataset::Episode LeRobotReader::ReadEpisode(size_t i) const {
     throw std::runtime_error(where + ": " + std::to_string(n) +
                              " rows, the episode table says length " + std::to_string(ep.length));
   dataset::Episode e;
-  e.num_frames = n;
-  e.qpos_dim = m.info.state_dim;
-  e.action_dim = m.info.action_dim;
-  e.qpos.reserve(static_cast<size_t>(n) * e.qpos_dim);
-  e.action.reserve(static_cast<size_t>(n) * e.action_dim);
-  e.timestamp_ns.reserve(n);
-  for (int64_t t = 0; t < n; ++t) {
-    AppendRow(d->state, first + t, e.qpos_dim, where, &e.qpos);
-    AppendRow(d->action, first + t, e.action_dim, where, &e.action);
-    const double ts = d->timestamp.at(first + t);
-    if (!std::isfinite(ts))
-      throw std::runtime_error(where + ": frame " + std::to_string(t) +
-                               ": timestamp is not finite");
-    // On the fps grid within LeRobot's tolerance_s (1e-4 s), as LeRobot reads it: frame k at
-    // exactly k / fps (float32 seconds would put frame 1 at 10 Hz at 100000001 ns).
-    const double k = std::round(ts * m.info.fps);
-    e.timestamp_ns.push_back(std::abs(ts - k / m.info.fps) <= 1e-4
-                                 ? static_cast<int64_t>(std::llround(k * 1e9 / m.info.fps))
-                                 : static_cast<int64_t>(std::llround(ts * 1e9)));
-  }
-  if (!d->success.empty()) {
-    e.success = 0;
-    for (int64_t t = 0; t < n; ++t)
-      if (d->success[first + t]) e.success = 1;
-  }
-  std::vector<std::string> tasks = ep.tasks;
-  if (tasks.empty() && !d->task_index.empty()) {
-    const int64_t ti = d->task_index[first];
-    if (ti >= 0 && ti < static_cast<int64_t>(m.task_names.size()))
-      tasks.push_back(m.task_names[ti]);
-  }
-  e.source = m.info.dir + "#episode_" + idx;
-  if (!tasks.empty()) {
-    std::string joined;
-    for (const std::string& t : tasks) joined += (joined.empty() ? "" : " | ") + t;
-    e.source += " [task: " + joined + "]";
-  }
-  for (size_t c = 0; c < m.info.cameras.size(); ++c) {
-    const auto& [name, key] = m.info.cameras[c];
-    const EpisodeLoc::Video& v = loc.videos[c];
-    const std::string vchunk = std::to_string(v.chunk);
-    const std::string path =
-        InsideDataset(m.info.dir,
-                      FormatTemplate(m.video_path, {{"video_key", key},
-                                                    {"chunk_index", vchunk},
-                                                    {"file_index", std::to_string(v.file)},
-                                                    {"episode_chunk", vchunk},
-                                                    {"episode_index", idx}}),
-                      info_json, "video_path");
-    if (!IsFile(path))
-      throw std::runtime_error(path + ": no such video file (episode " + idx + ", camera " + key +
-                               ")");
-    std::unique_ptr<video::Reader> r = m.TakeVideo(path);
-    const int h = r->height(), w = r->width();
-    if (h != m.camera_height[c] || w != m.camera_width[c])
-      throw std::runtime_error(path + ": frames are " + std::to_string(w) + "x" +
-                               std::to_string(h) + ", meta/info.json says " + key + " is " +
-                               std::to_string(m.camera_width[c]) + "x" +
-                               std::to_string(m.camera_height[c]));
-    dataset::CameraFrames cam;
-    cam.name = name;
-    cam.height = h;
-    cam.width = w;
-    const size_t frame = static_cast<size_t>(h) * w * 3;
-    auto no_frame = [&](int64_t t, double at) {
-      return std::runtime_error(path + ": episode " + idx + " frame " + std::to_string(t) + " at " +
-                                std::to_string(at) + " s: no frame there (the video has " +
-                                std::to_string(r->frames()) + " frames at " +
-                                std::to_string(r->fps()) + " fps; truncated?)");
-    };
-    // Every frame the episode needs is in the video before its pixels are allocated (a
-    // 5000-frame episode whose MP4 holds one frame is refused, not allocated first).
-    for (int64_t t = 0; t < n; ++t) {
-      const double at = v.from_s + d->timestamp[first + t];
-      try {
-        r->IndexAt(at);
-      } catch (const std::out_of_range&) {
-        throw no_frame(t, at);
-      }
-    }
-    cam.pixels.resize(frame * n);
-    for (int64_t t = 0; t < n; ++t) {
-      const double at = v.from_s + d->timestamp[first + t];
-      try {
-        r->ReadAt(at, cam.pixels.data() + frame * t);
-      } catch (const std::out_of_range&) {
-        throw no_frame(t, at);
-      }
-    }
-    m.ReturnVideo(path, std::move(r));
-    e.cameras.push_back(std::move(cam));
-  }
+  m.ReadRows(*d, first, n, where, &e);
+  e.source = m.Source(ep, *d, first);
+  for (size_t c = 0; c < m.info.cameras.size(); ++c)
+    e.cameras.push_back(m.ReadCamera(c, ep, loc, *d, first, n));
   return e;
 }
 

@@ -224,6 +224,133 @@ void Assemble(const LeafSpec& leaf, const std::vector<uint32_t>& reps,
   }
 }
 
+// What DecodeChunk carries from page to page of one column chunk.
+struct ChunkPages {
+  ChunkPages(const LeafSpec& l, int c, Column* column, ChunkState* s)
+      : leaf(l), codec(c), col(column), state(s) {}
+  const LeafSpec& leaf;
+  int codec;
+  Column* col;
+  ChunkState* state;
+  Vals dict, vals;
+  bool has_dict = false, chunk_started = false;
+  std::vector<uint8_t> page;  // the current page, decompressed
+  std::vector<uint32_t> reps, defs;
+  int64_t done = 0;  // values of the chunk decoded so far
+};
+
+// The header of the page at data[pos], its page inside what is left of the chunk; *hb is the
+// header's length. Errors start with `at`.
+PageHeader ReadHeader(const uint8_t* data, size_t size, size_t pos, const std::string& at,
+                      size_t* hb) {
+  PageHeader h;
+  try {
+    h = DecodePageHeader(data + pos, size - pos, hb);
+  } catch (const std::runtime_error& e) {
+    Fail(at + "corrupt page header: " + e.what());
+  }
+  if (h.compressed_page_size < 0 || h.uncompressed_page_size < 0) Fail(at + "negative page size");
+  const size_t clen = static_cast<size_t>(h.compressed_page_size);
+  if (clen > size - pos - *hb)
+    Fail(at + "page of " + std::to_string(clen) + " bytes runs past the column chunk (" +
+         std::to_string(size - pos - *hb) + " bytes left)");
+  return h;
+}
+
+void DictionaryPage(ChunkPages& c, const PageHeader& h, const uint8_t* body, size_t clen) {
+  if (c.has_dict || c.done > 0) Fail("a dictionary page after the first page");
+  if (h.encoding != kPlain && h.encoding != kPlainDictionary)
+    Fail(std::string(EncodingName(h.encoding)) + " dictionary encoding is not supported");
+  if (h.num_values < 0) Fail("negative dictionary size");
+  Decompress(c.codec, body, clen, static_cast<uint64_t>(h.uncompressed_page_size), &c.page);
+  DecodePlain(c.leaf, c.page.data(), c.page.size(), static_cast<size_t>(h.num_values), &c.dict);
+  c.has_dict = true;
+}
+
+// Data page v1: the whole page decompressed, then its levels; returns where the values start.
+size_t LevelsOfPageV1(ChunkPages& c, const PageHeader& h, const uint8_t* body, size_t clen,
+                      size_t n) {
+  Decompress(c.codec, body, clen, static_cast<uint64_t>(h.uncompressed_page_size), &c.page);
+  size_t off = 0;
+  if (c.leaf.max_rep > 0)
+    LevelsV1(c.page, &off, c.leaf.max_rep, h.repetition_level_encoding, n, "repetition", &c.reps);
+  if (c.leaf.max_def > 0)
+    LevelsV1(c.page, &off, c.leaf.max_def, h.definition_level_encoding, n, "definition", &c.defs);
+  return off;
+}
+
+// Data page v2: the levels stand uncompressed before the (maybe compressed) values, which go
+// to c.page.
+void LevelsOfPageV2(ChunkPages& c, const PageHeader& h, const uint8_t* body, size_t clen,
+                    size_t n) {
+  const int64_t rl = h.repetition_levels_byte_length, dl = h.definition_levels_byte_length;
+  if (rl < 0 || dl < 0 || rl + dl > static_cast<int64_t>(clen) ||
+      rl + dl > h.uncompressed_page_size)
+    Fail("level lengths " + std::to_string(rl) + " + " + std::to_string(dl) +
+         " do not fit in the page");
+  if (c.leaf.max_rep > 0) DecodeHybrid(body, rl, BitWidth(c.leaf.max_rep), n, &c.reps);
+  if (c.leaf.max_def > 0) DecodeHybrid(body + rl, dl, BitWidth(c.leaf.max_def), n, &c.defs);
+  const uint8_t* rest = body + rl + dl;
+  const size_t rest_len = clen - rl - dl;
+  const uint64_t ulen = static_cast<uint64_t>(h.uncompressed_page_size - rl - dl);
+  if (h.is_compressed && c.codec != kUncompressed) {
+    Decompress(c.codec, rest, rest_len, ulen, &c.page);
+  } else {
+    if (rest_len != ulen)
+      Fail("uncompressed values hold " + std::to_string(rest_len) + " bytes, the header says " +
+           std::to_string(ulen));
+    c.page.assign(rest, rest + rest_len);
+  }
+}
+
+// How many of the page's n values are present (definition level at its maximum), after
+// checking every level against its maximum.
+size_t PresentValues(const LeafSpec& leaf, const std::vector<uint32_t>& reps,
+                     const std::vector<uint32_t>& defs, size_t n) {
+  size_t present = n;
+  if (leaf.max_def > 0) {
+    present = 0;
+    for (uint32_t d : defs) {
+      if (d > static_cast<uint32_t>(leaf.max_def))
+        Fail("definition level " + std::to_string(d) + " above the maximum " +
+             std::to_string(leaf.max_def));
+      present += d == static_cast<uint32_t>(leaf.max_def);
+    }
+  }
+  for (uint32_t r : reps)
+    if (r > static_cast<uint32_t>(leaf.max_rep))
+      Fail("repetition level " + std::to_string(r) + " above the maximum " +
+           std::to_string(leaf.max_rep));
+  return present;
+}
+
+void DataPage(ChunkPages& c, const PageHeader& h, const uint8_t* body, size_t clen,
+              int64_t num_values, int64_t max_values) {
+  if (h.num_values < 0 || h.num_values > num_values - c.done)
+    Fail("holds " + std::to_string(h.num_values) + " values, the column chunk has " +
+         std::to_string(num_values - c.done) + " left");
+  if (h.num_values > kMaxPageValues)
+    Fail(std::to_string(h.num_values) + " values in one page is implausible");
+  const Store store = StoreOf(c.leaf.info.type);
+  if (static_cast<int64_t>(Count(*c.col, store)) + h.num_values > max_values ||
+      c.col->rows + h.num_values > max_values)
+    Fail("the column holds more than " + std::to_string(max_values) + " values");
+  const size_t n = static_cast<size_t>(h.num_values);
+  c.reps.clear();
+  c.defs.clear();
+  size_t off = 0;
+  if (h.type == kDataPage)
+    off = LevelsOfPageV1(c, h, body, clen, n);
+  else
+    LevelsOfPageV2(c, h, body, clen, n);
+  const size_t present = PresentValues(c.leaf, c.reps, c.defs, n);
+  c.vals = Vals();
+  DecodeValues(c.leaf, h.encoding, c.page.data() + off, c.page.size() - off, present,
+               c.has_dict ? &c.dict : nullptr, &c.vals);
+  Assemble(c.leaf, c.reps, c.defs, n, c.vals, &c.chunk_started, c.col, c.state);
+  c.done += h.num_values;
+}
+
 }  // namespace
 
 void DecodeChunk(const uint8_t* data, size_t size, const LeafSpec& leaf, int codec,
@@ -235,31 +362,17 @@ void DecodeChunk(const uint8_t* data, size_t size, const LeafSpec& leaf, int cod
          "SNAPPY, ZSTD, GZIP)");
   if (!leaf.info.list && num_values != rows)
     Fail("holds " + std::to_string(num_values) + " values for " + std::to_string(rows) + " rows");
-  const Store store = StoreOf(leaf.info.type);
   const int64_t rows_before = col->rows;
-  Vals dict, vals;
-  bool has_dict = false, chunk_started = false;
-  std::vector<uint8_t> page;
-  std::vector<uint32_t> reps, defs;
-  int64_t done = 0;
+  ChunkPages c(leaf, codec, col, state);
   size_t pos = 0;
-  for (int page_no = 0; done < num_values; ++page_no) {
+  for (int page_no = 0; c.done < num_values; ++page_no) {
     const std::string at = "page " + std::to_string(page_no) + ": ";
     if (pos >= size)
-      Fail("the column chunk ends after " + std::to_string(done) + " of its " +
+      Fail("the column chunk ends after " + std::to_string(c.done) + " of its " +
            std::to_string(num_values) + " values");
     size_t hb = 0;
-    PageHeader h;
-    try {
-      h = DecodePageHeader(data + pos, size - pos, &hb);
-    } catch (const std::runtime_error& e) {
-      Fail(at + "corrupt page header: " + e.what());
-    }
-    if (h.compressed_page_size < 0 || h.uncompressed_page_size < 0) Fail(at + "negative page size");
+    const PageHeader h = ReadHeader(data, size, pos, at, &hb);
     const size_t clen = static_cast<size_t>(h.compressed_page_size);
-    if (clen > size - pos - hb)
-      Fail(at + "page of " + std::to_string(clen) + " bytes runs past the column chunk (" +
-           std::to_string(size - pos - hb) + " bytes left)");
     const uint8_t* body = data + pos + hb;
     pos += hb + clen;
     if (h.type == kIndexPage) continue;
@@ -267,78 +380,10 @@ void DecodeChunk(const uint8_t* data, size_t size, const LeafSpec& leaf, int cod
       Fail(at + "unknown page type " + std::to_string(h.type));
     if (!h.has_header) Fail(at + "page lacks its type's header");
     try {
-      if (h.type == kDictionaryPage) {
-        if (has_dict || done > 0) Fail("a dictionary page after the first page");
-        if (h.encoding != kPlain && h.encoding != kPlainDictionary)
-          Fail(std::string(EncodingName(h.encoding)) + " dictionary encoding is not supported");
-        if (h.num_values < 0) Fail("negative dictionary size");
-        Decompress(codec, body, clen, static_cast<uint64_t>(h.uncompressed_page_size), &page);
-        DecodePlain(leaf, page.data(), page.size(), static_cast<size_t>(h.num_values), &dict);
-        has_dict = true;
-        continue;
-      }
-      if (h.num_values < 0 || h.num_values > num_values - done)
-        Fail("holds " + std::to_string(h.num_values) + " values, the column chunk has " +
-             std::to_string(num_values - done) + " left");
-      if (h.num_values > kMaxPageValues)
-        Fail(std::to_string(h.num_values) + " values in one page is implausible");
-      if (static_cast<int64_t>(Count(*col, store)) + h.num_values > max_values ||
-          col->rows + h.num_values > max_values)
-        Fail("the column holds more than " + std::to_string(max_values) + " values");
-      const size_t n = static_cast<size_t>(h.num_values);
-      reps.clear();
-      defs.clear();
-      const uint8_t* vp = nullptr;
-      size_t vn = 0;
-      if (h.type == kDataPage) {
-        Decompress(codec, body, clen, static_cast<uint64_t>(h.uncompressed_page_size), &page);
-        size_t off = 0;
-        if (leaf.max_rep > 0)
-          LevelsV1(page, &off, leaf.max_rep, h.repetition_level_encoding, n, "repetition", &reps);
-        if (leaf.max_def > 0)
-          LevelsV1(page, &off, leaf.max_def, h.definition_level_encoding, n, "definition", &defs);
-        vp = page.data() + off;
-        vn = page.size() - off;
-      } else {
-        const int64_t rl = h.repetition_levels_byte_length, dl = h.definition_levels_byte_length;
-        if (rl < 0 || dl < 0 || rl + dl > static_cast<int64_t>(clen) ||
-            rl + dl > h.uncompressed_page_size)
-          Fail("level lengths " + std::to_string(rl) + " + " + std::to_string(dl) +
-               " do not fit in the page");
-        if (leaf.max_rep > 0) DecodeHybrid(body, rl, BitWidth(leaf.max_rep), n, &reps);
-        if (leaf.max_def > 0) DecodeHybrid(body + rl, dl, BitWidth(leaf.max_def), n, &defs);
-        const uint8_t* rest = body + rl + dl;
-        const size_t rest_len = clen - rl - dl;
-        const uint64_t ulen = static_cast<uint64_t>(h.uncompressed_page_size - rl - dl);
-        if (h.is_compressed && codec != kUncompressed) {
-          Decompress(codec, rest, rest_len, ulen, &page);
-        } else {
-          if (rest_len != ulen)
-            Fail("uncompressed values hold " + std::to_string(rest_len) +
-                 " bytes, the header says " + std::to_string(ulen));
-          page.assign(rest, rest + rest_len);
-        }
-        vp = page.data();
-        vn = page.size();
-      }
-      size_t present = n;
-      if (leaf.max_def > 0) {
-        present = 0;
-        for (uint32_t d : defs) {
-          if (d > static_cast<uint32_t>(leaf.max_def))
-            Fail("definition level " + std::to_string(d) + " above the maximum " +
-                 std::to_string(leaf.max_def));
-          present += d == static_cast<uint32_t>(leaf.max_def);
-        }
-      }
-      for (uint32_t r : reps)
-        if (r > static_cast<uint32_t>(leaf.max_rep))
-          Fail("repetition level " + std::to_string(r) + " above the maximum " +
-               std::to_string(leaf.max_rep));
-      vals = Vals();
-      DecodeValues(leaf, h.encoding, vp, vn, present, has_dict ? &dict : nullptr, &vals);
-      Assemble(leaf, reps, defs, n, vals, &chunk_started, col, state);
-      done += h.num_values;
+      if (h.type == kDictionaryPage)
+        DictionaryPage(c, h, body, clen);
+      else
+        DataPage(c, h, body, clen, num_values, max_values);
     } catch (const std::runtime_error& e) {
       Fail(at + e.what());
     }

@@ -232,6 +232,88 @@ double ElementAsDouble(const ArrayMeta& m, const uint8_t* p) {
   }
 }
 
+// .zarray's "dtype": '<', '>' or '|', then b, i, u or f, then the item size in bytes.
+void ParseDtype(const json& j, const std::string& w, ArrayMeta* m) {
+  auto dt = j.find("dtype");
+  if (dt == j.end()) throw std::runtime_error(w + ": 'dtype' is missing");
+  if (!dt->is_string())
+    throw std::runtime_error(w + ": structured dtype " + dt->dump() + " is not supported");
+  m->dtype = dt->get<std::string>();
+  const std::string& d = m->dtype;
+  bool ok = d.size() >= 3 && (d[0] == '<' || d[0] == '>' || d[0] == '|') &&
+            std::string("biuf").find(d[1]) != std::string::npos &&
+            d.find_first_not_of("0123456789", 2) == std::string::npos && d.size() <= 4;
+  if (ok) {
+    m->kind = d[1];
+    m->itemsize = std::stoi(d.substr(2));
+    m->big_endian = d[0] == '>';
+    ok = (m->kind == 'b' && m->itemsize == 1) ||
+         ((m->kind == 'i' || m->kind == 'u') &&
+          (m->itemsize == 1 || m->itemsize == 2 || m->itemsize == 4 || m->itemsize == 8)) ||
+         (m->kind == 'f' && (m->itemsize == 2 || m->itemsize == 4 || m->itemsize == 8));
+    if (d[0] == '|' && m->itemsize != 1) ok = false;
+  }
+  if (!ok)
+    throw std::runtime_error(w + ": dtype '" + d +
+                             "' is not supported (bool, int, uint and float " +
+                             "of 1-8 bytes are)");
+}
+
+// .zarray's "compressor" (one d3p decodes, or none) and "filters" (none are supported).
+void ParseCodecs(const json& j, const std::string& w, ArrayMeta* m) {
+  auto comp = j.find("compressor");
+  if (comp != j.end() && !comp->is_null()) {
+    if (!comp->is_object() || !comp->contains("id") || !(*comp)["id"].is_string())
+      throw std::runtime_error(w + ": compressor " + comp->dump() + " has no id");
+    m->compressor = (*comp)["id"].get<std::string>();
+    if (std::find(std::begin(kCompressors), std::end(kCompressors), m->compressor) ==
+        std::end(kCompressors))
+      throw std::runtime_error(w + ": compressor '" + m->compressor + "' is not supported by d3p " +
+                               "(supported: blosc, zstd, lz4, zlib, gzip, bz2, none)");
+  }
+  auto filters = j.find("filters");
+  if (filters != j.end() && !filters->is_null()) {
+    if (!filters->is_array()) throw std::runtime_error(w + ": 'filters' is not a list");
+    if (!filters->empty()) {
+      std::string ids;
+      for (const json& f : *filters)
+        ids += (ids.empty() ? "" : ", ") +
+               (f.is_object() && f.contains("id") ? f["id"].dump() : f.dump());
+      throw std::runtime_error(w + ": filters " + ids +
+                               " are not supported by d3p (no filters are)");
+    }
+  }
+}
+
+// Sets m->chunk_bytes, refusing chunks over kMaxEntryBytes, shapes past 2^62 bytes and chunks
+// mostly outside a small array.
+void SizeChunks(const std::string& w, ArrayMeta* m) {
+  const std::string& d = m->dtype;
+  unsigned __int128 chunk = static_cast<unsigned __int128>(m->itemsize), total = chunk;
+  for (size_t k = 0; k < m->chunks.size(); ++k) {
+    chunk *= static_cast<uint64_t>(m->chunks[k]);
+    total *= static_cast<uint64_t>(m->shape[k]);
+    if (chunk > kMaxEntryBytes)
+      throw std::runtime_error(w + ": chunks " + Shape(m->chunks) + " of " + d + " exceed the " +
+                               std::to_string(kMaxEntryBytes) + " bytes a chunk may hold");
+    if (total > (static_cast<unsigned __int128>(1) << 62))
+      throw std::runtime_error(w + ": shape " + Shape(m->shape) + " is too large");
+  }
+  m->chunk_bytes = static_cast<uint64_t>(chunk);
+  // A chunk holds its whole shape even where it overhangs the array, so a few bytes of .zarray
+  // can declare chunks far larger than the array (960 MB chunks for a 640-byte array) that each
+  // read would allocate: a chunk over kReadFloorBytes must not be mostly outside the array.
+  unsigned __int128 need = static_cast<unsigned __int128>(m->itemsize);
+  for (size_t k = 0; k < m->chunks.size(); ++k)
+    need *= static_cast<uint64_t>(std::max<int64_t>(1, std::min(m->chunks[k], m->shape[k])));
+  if (m->chunk_bytes > kReadFloorBytes && chunk > need * kMaxChunkOverhang)
+    throw std::runtime_error(
+        w + ": chunks " + Shape(m->chunks) + " of " + d + " hold " +
+        std::to_string(m->chunk_bytes) + " bytes, more than " + std::to_string(kMaxChunkOverhang) +
+        " times what the shape " + Shape(m->shape) + " can need (" +
+        std::to_string(static_cast<uint64_t>(need)) + " bytes): a damaged .zarray");
+}
+
 }  // namespace
 
 ArrayMeta ParseArrayMeta(const std::string& text, const std::string& name,
@@ -250,55 +332,12 @@ ArrayMeta ParseArrayMeta(const std::string& text, const std::string& name,
   if (m.chunks.size() != m.shape.size())
     throw std::runtime_error(w + ": chunks " + Shape(m.chunks) + " and shape " + Shape(m.shape) +
                              " differ in rank");
-  auto dt = j.find("dtype");
-  if (dt == j.end()) throw std::runtime_error(w + ": 'dtype' is missing");
-  if (!dt->is_string())
-    throw std::runtime_error(w + ": structured dtype " + dt->dump() + " is not supported");
-  m.dtype = dt->get<std::string>();
-  const std::string& d = m.dtype;
-  bool ok = d.size() >= 3 && (d[0] == '<' || d[0] == '>' || d[0] == '|') &&
-            std::string("biuf").find(d[1]) != std::string::npos &&
-            d.find_first_not_of("0123456789", 2) == std::string::npos && d.size() <= 4;
-  if (ok) {
-    m.kind = d[1];
-    m.itemsize = std::stoi(d.substr(2));
-    m.big_endian = d[0] == '>';
-    ok = (m.kind == 'b' && m.itemsize == 1) ||
-         ((m.kind == 'i' || m.kind == 'u') &&
-          (m.itemsize == 1 || m.itemsize == 2 || m.itemsize == 4 || m.itemsize == 8)) ||
-         (m.kind == 'f' && (m.itemsize == 2 || m.itemsize == 4 || m.itemsize == 8));
-    if (d[0] == '|' && m.itemsize != 1) ok = false;
-  }
-  if (!ok)
-    throw std::runtime_error(w + ": dtype '" + d +
-                             "' is not supported (bool, int, uint and float " +
-                             "of 1-8 bytes are)");
+  ParseDtype(j, w, &m);
   auto order = j.find("order");
   if (order != j.end() && *order != "C" && *order != "F")
     throw std::runtime_error(w + ": order " + order->dump() + " is not \"C\" or \"F\"");
   m.fortran = order != j.end() && *order == "F";
-  auto comp = j.find("compressor");
-  if (comp != j.end() && !comp->is_null()) {
-    if (!comp->is_object() || !comp->contains("id") || !(*comp)["id"].is_string())
-      throw std::runtime_error(w + ": compressor " + comp->dump() + " has no id");
-    m.compressor = (*comp)["id"].get<std::string>();
-    if (std::find(std::begin(kCompressors), std::end(kCompressors), m.compressor) ==
-        std::end(kCompressors))
-      throw std::runtime_error(w + ": compressor '" + m.compressor + "' is not supported by d3p " +
-                               "(supported: blosc, zstd, lz4, zlib, gzip, bz2, none)");
-  }
-  auto filters = j.find("filters");
-  if (filters != j.end() && !filters->is_null()) {
-    if (!filters->is_array()) throw std::runtime_error(w + ": 'filters' is not a list");
-    if (!filters->empty()) {
-      std::string ids;
-      for (const json& f : *filters)
-        ids += (ids.empty() ? "" : ", ") +
-               (f.is_object() && f.contains("id") ? f["id"].dump() : f.dump());
-      throw std::runtime_error(w + ": filters " + ids +
-                               " are not supported by d3p (no filters are)");
-    }
-  }
+  ParseCodecs(j, w, &m);
   auto sep = j.find("dimension_separator");
   if (sep != j.end() && !sep->is_null()) {
     if (*sep == ".")
@@ -313,29 +352,7 @@ ArrayMeta ParseArrayMeta(const std::string& text, const std::string& name,
     m.has_fill = true;
     m.fill = FillBytes(*fv, m, w);
   }
-  unsigned __int128 chunk = static_cast<unsigned __int128>(m.itemsize), total = chunk;
-  for (size_t k = 0; k < m.chunks.size(); ++k) {
-    chunk *= static_cast<uint64_t>(m.chunks[k]);
-    total *= static_cast<uint64_t>(m.shape[k]);
-    if (chunk > kMaxEntryBytes)
-      throw std::runtime_error(w + ": chunks " + Shape(m.chunks) + " of " + d + " exceed the " +
-                               std::to_string(kMaxEntryBytes) + " bytes a chunk may hold");
-    if (total > (static_cast<unsigned __int128>(1) << 62))
-      throw std::runtime_error(w + ": shape " + Shape(m.shape) + " is too large");
-  }
-  m.chunk_bytes = static_cast<uint64_t>(chunk);
-  // A chunk holds its whole shape even where it overhangs the array, so a few bytes of .zarray
-  // can declare chunks far larger than the array (960 MB chunks for a 640-byte array) that each
-  // read would allocate: a chunk over kReadFloorBytes must not be mostly outside the array.
-  unsigned __int128 need = static_cast<unsigned __int128>(m.itemsize);
-  for (size_t k = 0; k < m.chunks.size(); ++k)
-    need *= static_cast<uint64_t>(std::max<int64_t>(1, std::min(m.chunks[k], m.shape[k])));
-  if (m.chunk_bytes > kReadFloorBytes && chunk > need * kMaxChunkOverhang)
-    throw std::runtime_error(
-        w + ": chunks " + Shape(m.chunks) + " of " + d + " hold " + std::to_string(m.chunk_bytes) +
-        " bytes, more than " + std::to_string(kMaxChunkOverhang) + " times what the shape " +
-        Shape(m.shape) + " can need (" + std::to_string(static_cast<uint64_t>(need)) +
-        " bytes): a damaged .zarray");
+  SizeChunks(w, &m);
   return m;
 }
 
@@ -401,6 +418,107 @@ void Array::CheckReadable(int64_t rows) const {
                              std::to_string(max_read_bytes_) + " bytes at most), a damaged store");
 }
 
+namespace {
+
+// Element strides of a C-order array of `shape`.
+std::vector<int64_t> COrderStrides(const std::vector<int64_t>& shape) {
+  const size_t rank = shape.size();
+  std::vector<int64_t> s(rank);
+  s[rank - 1] = 1;
+  for (size_t k = rank - 1; k-- > 0;) s[k] = s[k + 1] * shape[k + 1];
+  return s;
+}
+
+// Element strides inside one chunk, in the array's order.
+std::vector<int64_t> ChunkStrides(const ArrayMeta& m) {
+  if (!m.fortran) return COrderStrides(m.chunks);
+  const size_t rank = m.chunks.size();
+  std::vector<int64_t> cs(rank);
+  cs[0] = 1;
+  for (size_t k = 1; k < rank; ++k) cs[k] = cs[k - 1] * m.chunks[k - 1];
+  return cs;
+}
+
+// Steps `idx` to the next position of the box [lo, hi) over its first `dims` dimensions, the
+// last fastest; false (idx back at lo) after the last position.
+bool Step(std::vector<int64_t>* idx, const std::vector<int64_t>& lo, const std::vector<int64_t>& hi,
+          size_t dims) {
+  for (size_t k = dims; k-- > 0;) {
+    if (++(*idx)[k] < hi[k]) return true;
+    (*idx)[k] = lo[k];
+  }
+  return false;
+}
+
+// The part of chunk `g` inside rows [row, row + count) of the array: the box [lo, hi) in array
+// coordinates, copied as runs of `run` elements over the dimensions below `inner`.
+struct ChunkPart {
+  std::vector<int64_t> lo, hi;
+  size_t inner = 0;
+  int64_t run = 1;
+};
+
+ChunkPart PartOf(const ArrayMeta& m, const std::vector<int64_t>& g, int64_t row, int64_t count,
+                 const std::vector<int64_t>& out_shape) {
+  const size_t rank = m.shape.size();
+  ChunkPart p;
+  p.lo.resize(rank);
+  p.hi.resize(rank);
+  for (size_t k = 0; k < rank; ++k) {
+    int64_t o = g[k] * m.chunks[k];
+    p.lo[k] = std::max(o, k == 0 ? row : 0);
+    p.hi[k] = std::min(o + m.chunks[k], k == 0 ? row + count : m.shape[k]);
+  }
+  // C order: contiguous runs, merged over trailing dims the chunk and the output both span.
+  p.inner = rank - 1;
+  p.run = p.hi[p.inner] - p.lo[p.inner];
+  if (m.fortran) {
+    p.inner = rank;  // element by element
+    p.run = 1;
+  } else {
+    while (p.inner > 0 && p.hi[p.inner] - p.lo[p.inner] == m.chunks[p.inner] &&
+           m.chunks[p.inner] == out_shape[p.inner]) {
+      --p.inner;
+      p.run *= p.hi[p.inner] - p.lo[p.inner];
+    }
+  }
+  return p;
+}
+
+// Where the rows read hold array position `a` (output strides `os`), in elements.
+int64_t OutOffset(const std::vector<int64_t>& a, int64_t row, const std::vector<int64_t>& os) {
+  int64_t off = (a[0] - row) * os[0];
+  for (size_t k = 1; k < a.size(); ++k) off += a[k] * os[k];
+  return off;
+}
+
+// Copies part `p` of chunk `g` (decoded at `src`) into the rows read (`out`).
+void CopyPart(const ArrayMeta& m, const std::vector<int64_t>& g, const ChunkPart& p,
+              const uint8_t* src, int64_t row, const std::vector<int64_t>& os,
+              const std::vector<int64_t>& cs, uint8_t* out) {
+  const size_t isz = static_cast<size_t>(m.itemsize);
+  std::vector<int64_t> idx = p.lo;
+  do {
+    int64_t chunk_off = 0;
+    for (size_t k = 0; k < idx.size(); ++k) chunk_off += (idx[k] - g[k] * m.chunks[k]) * cs[k];
+    std::memcpy(out + static_cast<size_t>(OutOffset(idx, row, os)) * isz,
+                src + static_cast<size_t>(chunk_off) * isz, static_cast<size_t>(p.run) * isz);
+  } while (Step(&idx, p.lo, p.hi, p.inner));
+}
+
+// A whole chunk of fill_value, made once into *fill_chunk.
+const uint8_t* FillChunk(const ArrayMeta& m, std::vector<uint8_t>* fill_chunk) {
+  if (fill_chunk->empty()) {
+    const size_t isz = static_cast<size_t>(m.itemsize);
+    fill_chunk->resize(m.chunk_bytes);
+    for (size_t i = 0; i < fill_chunk->size(); i += isz)
+      std::memcpy(&(*fill_chunk)[i], m.fill.data(), isz);
+  }
+  return fill_chunk->data();
+}
+
+}  // namespace
+
 std::vector<uint8_t> Array::ReadRows(int64_t row, int64_t count) const {
   const ArrayMeta& m = meta_;
   const std::string w = store_.path() + ": " + m.name;
@@ -415,109 +533,44 @@ std::vector<uint8_t> Array::ReadRows(int64_t row, int64_t count) const {
   out_shape[0] = count;
   std::vector<uint8_t> out(static_cast<size_t>(count * row_elements()) * isz);
   if (out.empty()) return out;
-  std::vector<int64_t> os(rank), cs(rank);  // element strides of the output and of a chunk
-  os[rank - 1] = 1;
-  for (size_t k = rank - 1; k-- > 0;) os[k] = os[k + 1] * out_shape[k + 1];
-  if (m.fortran) {
-    cs[0] = 1;
-    for (size_t k = 1; k < rank; ++k) cs[k] = cs[k - 1] * m.chunks[k - 1];
-  } else {
-    cs[rank - 1] = 1;
-    for (size_t k = rank - 1; k-- > 0;) cs[k] = cs[k + 1] * m.chunks[k + 1];
-  }
-  std::vector<int64_t> g0(rank), g1(rank);  // chunk grid range, inclusive
+  // element strides of the output and of a chunk
+  const std::vector<int64_t> os = COrderStrides(out_shape), cs = ChunkStrides(m);
+  std::vector<int64_t> g0(rank), g_end(rank);  // chunk grid range [g0, g_end)
   g0[0] = row / m.chunks[0];
-  g1[0] = (row + count - 1) / m.chunks[0];
+  g_end[0] = (row + count - 1) / m.chunks[0] + 1;
   for (size_t k = 1; k < rank; ++k) {
     g0[k] = 0;
-    g1[k] = (m.shape[k] + m.chunks[k] - 1) / m.chunks[k] - 1;
+    g_end[k] = (m.shape[k] + m.chunks[k] - 1) / m.chunks[k];
     if (m.shape[k] == 0) return out;
   }
   std::vector<uint8_t> fill_chunk, file;
-  std::vector<int64_t> g = g0, lo(rank), hi(rank), idx(rank);
-  for (;;) {
+  std::vector<int64_t> g = g0;
+  do {
     std::string key;
     for (size_t k = 0; k < rank; ++k)
       key += (k ? std::string(1, m.separator) : "") + std::to_string(g[k]);
-    // The part of the chunk inside the requested rows, in array coordinates.
-    for (size_t k = 0; k < rank; ++k) {
-      int64_t o = g[k] * m.chunks[k];
-      lo[k] = std::max(o, k == 0 ? row : 0);
-      hi[k] = std::min(o + m.chunks[k], k == 0 ? row + count : m.shape[k]);
-    }
-    auto chunk_off = [&](const std::vector<int64_t>& a) {
-      int64_t off = 0;
-      for (size_t k = 0; k < rank; ++k) off += (a[k] - g[k] * m.chunks[k]) * cs[k];
-      return off;
-    };
-    auto out_off = [&](const std::vector<int64_t>& a) {
-      int64_t off = (a[0] - row) * os[0];
-      for (size_t k = 1; k < rank; ++k) off += a[k] * os[k];
-      return off;
-    };
-    // C order: contiguous runs, merged over trailing dims the chunk and the output both span.
-    size_t inner = rank - 1;
-    int64_t run = hi[inner] - lo[inner];
-    if (m.fortran) {
-      inner = rank;  // element by element
-      run = 1;
-    } else {
-      while (inner > 0 && hi[inner] - lo[inner] == m.chunks[inner] &&
-             m.chunks[inner] == out_shape[inner]) {
-        --inner;
-        run *= hi[inner] - lo[inner];
-      }
-    }
+    const ChunkPart p = PartOf(m, g, row, count, out_shape);
     // A chunk file holds about the chunk's bytes at most (plus a compressor's small overhead;
     // a raw chunk of the wrong size gets its precise error from DecodeChunkInto): a larger one
     // (a zip entry declaring a GiB) is refused before it is read or inflated.
     const uint64_t max_file = m.chunk_bytes + m.chunk_bytes / 16 + 4096;
     const bool present = store_.GetAtMost(m.name + "/" + key, &file, max_file);
-    if (present && inner == 0 && static_cast<uint64_t>(run) * isz == m.chunk_bytes) {
+    if (present && p.inner == 0 && static_cast<uint64_t>(p.run) * isz == m.chunk_bytes) {
       // The whole chunk is one contiguous run of the output: decoded in place.
-      DecodeChunkInto(m, file.data(), file.size(), &out[static_cast<size_t>(out_off(lo)) * isz],
-                      store_.path(), key);
+      DecodeChunkInto(m, file.data(), file.size(),
+                      &out[static_cast<size_t>(OutOffset(p.lo, row, os)) * isz], store_.path(),
+                      key);
+    } else if (present) {
+      const std::vector<uint8_t> decoded =
+          DecodeChunk(m, file.data(), file.size(), store_.path(), key);
+      CopyPart(m, g, p, decoded.data(), row, os, cs, out.data());
     } else {
-      std::vector<uint8_t> decoded;
-      const uint8_t* src;
-      if (present) {
-        decoded = DecodeChunk(m, file.data(), file.size(), store_.path(), key);
-        src = decoded.data();
-      } else {
-        if (!m.has_fill)
-          throw std::runtime_error(w + ": chunk " + key + " is missing and fill_value is null");
-        if (fill_chunk.empty()) {
-          fill_chunk.resize(m.chunk_bytes);
-          for (size_t i = 0; i < fill_chunk.size(); i += isz)
-            std::memcpy(&fill_chunk[i], m.fill.data(), isz);
-        }
-        src = fill_chunk.data();
-      }
-      idx = lo;
-      for (bool more = true; more;) {
-        std::memcpy(&out[static_cast<size_t>(out_off(idx)) * isz],
-                    src + static_cast<size_t>(chunk_off(idx)) * isz,
-                    static_cast<size_t>(run) * isz);
-        more = false;
-        for (size_t k = inner; k-- > 0;) {
-          if (++idx[k] < hi[k]) {
-            more = true;
-            break;
-          }
-          idx[k] = lo[k];
-        }
-      }
+      if (!m.has_fill)
+        throw std::runtime_error(w + ": chunk " + key + " is missing and fill_value is null");
+      CopyPart(m, g, p, FillChunk(m, &fill_chunk), row, os, cs, out.data());
     }
-    bool next = false;
-    for (size_t k = rank; k-- > 0;) {
-      if (++g[k] <= g1[k]) {
-        next = true;
-        break;
-      }
-      g[k] = g0[k];
-    }
-    if (!next) return out;
-  }
+  } while (Step(&g, g0, g_end, rank));
+  return out;
 }
 
 std::vector<float> ToFloats(const ArrayMeta& m, const std::vector<uint8_t>& raw) {
