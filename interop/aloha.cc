@@ -35,15 +35,6 @@ EpisodeLayout Layout() {
 
 }  // namespace
 
-ForeignFormat AlohaFormat() {
-  return {"aloha", /*action_key=*/false,
-          [](const std::string& path) {
-            EpisodeLayout l = Layout();
-            return DetectEpisodeFiles(path, l);
-          },
-          [](const std::string& path, const ForeignOptions& o) {
-            return OpenEpisodeFiles(path, o, Layout());
-          }};
-}
+ForeignFormat AlohaFormat() { return EpisodeFilesFormat(Layout()); }
 
 }  // namespace d3p::interop::internal

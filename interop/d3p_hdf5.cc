@@ -36,15 +36,6 @@ EpisodeLayout Layout() {
 
 }  // namespace
 
-ForeignFormat D3pHdf5Format() {
-  return {"d3p-hdf5", /*action_key=*/false,
-          [](const std::string& path) {
-            EpisodeLayout l = Layout();
-            return DetectEpisodeFiles(path, l);
-          },
-          [](const std::string& path, const ForeignOptions& o) {
-            return OpenEpisodeFiles(path, o, Layout());
-          }};
-}
+ForeignFormat D3pHdf5Format() { return EpisodeFilesFormat(Layout()); }
 
 }  // namespace d3p::interop::internal

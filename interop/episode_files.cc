@@ -128,11 +128,7 @@ class EpisodeFilesSource : public ForeignSource {
       AppendCamera(f, layout_.images + "/" + src, n, options_.image_size, &cam);
       e.cameras.push_back(std::move(cam));
     }
-    ForeignStream sr;
-    sr.stream = layout_.qpos_group;
-    sr.messages = n;
-    sr.rate_hz = options_.rate_hz;
-    streams->push_back(sr);
+    streams->push_back({layout_.qpos_group, n, options_.rate_hz});
     return e;
   }
 
@@ -177,6 +173,14 @@ std::unique_ptr<ForeignSource> OpenEpisodeFiles(const std::string& path,
                                                 const ForeignOptions& options,
                                                 const EpisodeLayout& layout) {
   return std::make_unique<EpisodeFilesSource>(path, options, layout);
+}
+
+ForeignFormat EpisodeFilesFormat(const EpisodeLayout& layout) {
+  return {layout.format, /*action_key=*/false,
+          [layout](const std::string& path) { return DetectEpisodeFiles(path, layout); },
+          [layout](const std::string& path, const ForeignOptions& o) {
+            return OpenEpisodeFiles(path, o, layout);
+          }};
 }
 
 }  // namespace d3p::interop::internal

@@ -28,5 +28,8 @@ bool DetectEpisodeFiles(const std::string& path, const EpisodeLayout& layout);
 std::unique_ptr<ForeignSource> OpenEpisodeFiles(const std::string& path,
                                                 const ForeignOptions& options,
                                                 const EpisodeLayout& layout);
+// The registry entry of `layout` (named layout.format): DetectEpisodeFiles and
+// OpenEpisodeFiles with it.
+ForeignFormat EpisodeFilesFormat(const EpisodeLayout& layout);
 
 }  // namespace d3p::interop::internal

@@ -99,11 +99,7 @@ class LeRobotSource : public ForeignSource {
                     ref.label + ": " + cam.name + ": frame " + std::to_string(t));
       cam = std::move(out);
     }
-    ForeignStream sr;
-    sr.stream = "data";
-    sr.messages = e.num_frames;
-    sr.rate_hz = reader_->info().fps;
-    streams->push_back(sr);
+    streams->push_back({"data", e.num_frames, reader_->info().fps});
     return e;
   }
 

@@ -245,11 +245,7 @@ class RlbenchSource : public ForeignSource {
              std::to_string(clamped) + " depth pixels outside 0..16.777215 m were clamped"});
       e.cameras.push_back(std::move(cam));
     }
-    ForeignStream sr;
-    sr.stream = kLowDim;
-    sr.messages = n;
-    sr.rate_hz = options_.rate_hz;
-    streams->push_back(sr);
+    streams->push_back({kLowDim, n, options_.rate_hz});
     return e;
   }
 

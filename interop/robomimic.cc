@@ -142,11 +142,7 @@ class RobomimicSource : public ForeignSource {
       AppendCamera(file_, g + "/obs/" + src, n, options_.image_size, &cam);
       e.cameras.push_back(std::move(cam));
     }
-    ForeignStream sr;
-    sr.stream = g;
-    sr.messages = n;
-    sr.rate_hz = fps_ > 0 ? fps_ : options_.rate_hz;
-    streams->push_back(sr);
+    streams->push_back({g, n, fps_ > 0 ? fps_ : options_.rate_hz});
     return e;
   }
 

@@ -221,11 +221,7 @@ class ZarrSource : public ForeignSource {
       }
       e.cameras.push_back(std::move(cam));
     }
-    ForeignStream sr;
-    sr.stream = "data";
-    sr.messages = n;
-    sr.rate_hz = options_.rate_hz;
-    streams->push_back(sr);
+    streams->push_back({"data", n, options_.rate_hz});
     return e;
   }
 
