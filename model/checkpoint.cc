@@ -1,4 +1,6 @@
 // Atomic run checkpoints (model/model.h) and parameter counts.
+#include "model/checkpoint.h"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -10,7 +12,6 @@
 #include <vector>
 
 #include "base/base.h"
-#include "model/model.h"
 
 namespace d3p::model {
 namespace {

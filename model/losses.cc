@@ -1,12 +1,12 @@
 // The D3P objective (reference §4.2-4.4) and the seeded draws it needs.
+#include "model/losses.h"
+
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <tuple>
-
-#include "model/model.h"
 
 namespace d3p::model {
 namespace {

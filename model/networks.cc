@@ -1,9 +1,9 @@
 // The D3P networks (reference §3): ResNet-18/GroupNorm trunks with spatial softmax, the
 // 2-token fusion, the DKO module with its residual-MLP latent policy, ConditionalUnet1D.
+#include "model/networks.h"
+
 #include <cmath>
 #include <stdexcept>
-
-#include "model/model.h"
 
 namespace d3p::model {
 namespace {

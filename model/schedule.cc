@@ -1,11 +1,11 @@
 // The DDPM noise schedule of diffusers' DDPMScheduler with beta_schedule squaredcos_cap_v2, the
 // sampling timesteps and the one reverse step (DDPMScheduler.step).
+#include "model/schedule.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
-
-#include "model/model.h"
 
 namespace d3p::model {
 

@@ -2,7 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/base.h"
-#include "model/model.h"
+#include "model/checkpoint.h"
 
 namespace d3p::model {
 

@@ -11,10 +11,11 @@ fail=0
 modules="base dataset interop ingest record augment model train export sim view study"
 # The declared public headers, module by module (docs/architecture.md).
 public="base/base.h dataset/dataset.h dataset/info.h dataset/writer.h dataset/reader.h \
-dataset/validate.h dataset/lint.h dataset/synthetic.h dataset/hdf5.h interop/interop.h interop/foreign.h \
-interop/codec.h interop/image.h ingest/ingest.h ingest/recording.h \
-record/record.h augment/augment.h model/config.h model/model.h train/train.h export/export.h \
-sim/sim.h view/view.h study/study.h"
+dataset/validate.h dataset/lint.h dataset/synthetic.h dataset/hdf5.h interop/interop.h \
+interop/foreign.h interop/codec.h interop/image.h ingest/ingest.h ingest/recording.h \
+record/record.h augment/augment.h model/config.h model/model.h model/networks.h model/losses.h \
+model/schedule.h model/checkpoint.h train/train.h export/export.h sim/sim.h view/view.h \
+study/study.h"
 is_public() { for p in $public; do [ "$p" = "$1" ] && return 0; done; return 1; }
 
 rule() {  # rule LABEL INCLUDE_REGEX ALLOWED_DIR_REGEX
@@ -37,8 +38,8 @@ rule "FFmpeg" 'libav[a-z]*/|libswscale/' 'interop'
 rule "snappy" 'snappy' 'interop'
 
 # Public headers: only <std> and other public d3p headers; a third-party header only where the
-# header is that library's edge (model/model.h: torch; dataset/hdf5.h: HDF5; interop/image.h:
-# OpenCV core, for cv::Mat).
+# header is that library's edge (model/model.h and the model headers it includes but
+# model/config.h: torch; dataset/hdf5.h: HDF5; interop/image.h: OpenCV core, for cv::Mat).
 for h in $public; do
   [ -f "$h" ] || continue
   while IFS= read -r line; do
@@ -50,7 +51,7 @@ for h in $public; do
     sys=$(sed -nE 's/^\s*#\s*include\s*<([^>]+)>.*/\1/p' <<<"$line")
     [ -z "$sys" ] && continue
     [[ "$sys" =~ ^[a-z_0-9]+$ ]] && continue            # the standard library
-    [ "$h" = model/model.h ] && [[ "$sys" =~ ^torch/ ]] && continue
+    [[ "$h" =~ ^model/ ]] && [ "$h" != model/config.h ] && [[ "$sys" =~ ^torch/ ]] && continue
     [ "$h" = dataset/hdf5.h ] && [ "$sys" = hdf5.h ] && continue
     [ "$h" = interop/image.h ] && [ "$sys" = opencv2/core.hpp ] && continue
     echo "$h includes <$sys>: a public header may include only the standard library"; fail=1
