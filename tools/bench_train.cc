@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "tools/cli.h"
-#include "train/train.h"
+#include "train/bench.h"
 
 namespace d3p::tools {
 

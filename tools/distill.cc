@@ -5,7 +5,7 @@
 
 #include "tools/cli.h"
 #include "tools/train_command.h"
-#include "train/train.h"
+#include "train/config.h"
 
 namespace d3p::tools {
 

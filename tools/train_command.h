@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "train/train.h"
+#include "train/config.h"
 
 namespace d3p::tools {
 

@@ -1,6 +1,8 @@
 // The step benchmarks (`d3p bench train`): optimizer steps of a preset's model on random batches
 // of its shapes, through the same TrainingState and Step as Train; the PyTorch peer
 // (bench/peers/train_peer.py) in the same run; data-parallel scaling with local rank processes.
+#include "train/bench.h"
+
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -19,6 +21,7 @@
 
 #include "base/base.h"
 #include "train/state.h"
+#include "train/testing.h"
 
 namespace d3p::train {
 namespace internal {

@@ -1,4 +1,6 @@
 // TrainConfig <-> YAML: a table of every key, strict parsing, presets, validation.
+#include "train/config.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -15,7 +17,6 @@
 #include <tuple>
 
 #include "base/base.h"
-#include "train/train.h"
 
 namespace d3p::train {
 namespace internal {

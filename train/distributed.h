@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "train/train.h"
+#include "train/launch.h"
 
 namespace d3p::train::internal {
 

@@ -1,12 +1,12 @@
 // Launcher detection for data-parallel runs: torchrun, mpirun and Slurm environment variables,
 // and Slurm host-list expansion. No torch here.
+#include "train/launch.h"
+
 #include <cctype>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include "train/train.h"
 
 namespace d3p::train {
 namespace {

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "dataset/dataset.h"
-#include "train/train.h"
+#include "train/config.h"
 
 namespace d3p::train::internal {
 

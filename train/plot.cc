@@ -5,7 +5,7 @@
 #include <utility>
 
 #include "base/base.h"
-#include "train/train.h"
+#include "train/log.h"
 
 namespace d3p::train {
 

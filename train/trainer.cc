@@ -12,6 +12,7 @@
 
 #include "train/loader.h"
 #include "train/state.h"
+#include "train/testing.h"
 
 namespace d3p::train {
 namespace internal {
