@@ -2,7 +2,7 @@
 #include <string>
 
 #include "base/base.h"
-#include "export/export.h"
+#include "export/policy.h"
 
 namespace d3p::export_ {
 namespace {

@@ -1,4 +1,6 @@
 // Open-loop replay of a recorded episode (`d3p infer`) and its Fig. 6-like plot.
+#include "export/replay.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,7 +11,6 @@
 
 #include "base/base.h"
 #include "dataset/dataset.h"
-#include "export/export.h"
 #include "export/runtime_math.h"
 
 namespace d3p::export_ {

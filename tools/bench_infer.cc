@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "export/export.h"
+#include "export/bench.h"
 #include "tools/cli.h"
 
 namespace d3p::tools {

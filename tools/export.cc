@@ -1,8 +1,7 @@
 // d3p export RUN_DIR -o BUNDLE [--onnx]: a trained run -> a deployable bundle.
-#include "export/export.h"
-
 #include <iostream>
 
+#include "export/bundle.h"
 #include "tools/cli.h"
 
 namespace d3p::tools {

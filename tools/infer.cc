@@ -1,7 +1,7 @@
 // d3p infer BUNDLE --data FILE --episode N: open-loop replay of a recorded episode.
 #include <iostream>
 
-#include "export/export.h"
+#include "export/replay.h"
 #include "tools/cli.h"
 #include "tools/policy_flags.h"
 

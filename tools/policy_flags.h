@@ -3,7 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "export/export.h"
+#include "export/policy.h"
 
 namespace d3p::tools {
 
