@@ -2,7 +2,7 @@
 // box, one seeded stream). The hold baseline is inline in sim.h.
 #include <stdexcept>
 
-#include "sim/sim.h"
+#include "sim/eval.h"
 
 namespace d3p::sim {
 

@@ -1,5 +1,7 @@
 // `d3p bench sim`: control steps/s with both cameras rendered, physics alone in the same run,
 // and the wall time of one expert demo episode.
+#include "sim/bench.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>

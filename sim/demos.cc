@@ -1,4 +1,6 @@
 // Expert demonstrations to disk: a d3p dataset (dataset::Writer) or RLBench-style folders.
+#include "sim/demos.h"
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>

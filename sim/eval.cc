@@ -1,4 +1,6 @@
 // Closed-loop evaluation of a controller on the built-in tasks (`d3p sim eval`).
+#include "sim/eval.h"
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -8,7 +10,6 @@
 
 #include "base/base.h"
 #include "sim/internal.h"
-#include "sim/sim.h"
 
 namespace d3p::sim {
 

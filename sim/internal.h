@@ -10,7 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "sim/sim.h"
+#include "sim/demos.h"
+#include "sim/task.h"
 
 namespace d3p::sim::internal {
 

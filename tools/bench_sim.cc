@@ -3,7 +3,8 @@
 #include <cstdio>
 #include <iostream>
 
-#include "sim/sim.h"
+#include "sim/bench.h"
+#include "sim/task.h"
 #include "tools/cli.h"
 
 namespace d3p::tools {

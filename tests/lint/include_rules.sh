@@ -16,7 +16,8 @@ interop/foreign.h interop/codec.h interop/image.h ingest/ingest.h ingest/recordi
 record/record.h augment/augment.h model/config.h model/model.h model/networks.h model/losses.h \
 model/schedule.h model/checkpoint.h train/train.h train/config.h train/loop.h train/launch.h \
 train/log.h train/bench.h export/export.h export/bundle.h export/policy.h export/replay.h \
-export/bench.h sim/sim.h view/view.h study/study.h"
+export/bench.h sim/sim.h sim/task.h sim/demos.h sim/eval.h sim/bench.h view/view.h \
+study/study.h"
 is_public() { for p in $public; do [ "$p" = "$1" ] && return 0; done; return 1; }
 
 rule() {  # rule LABEL INCLUDE_REGEX ALLOWED_DIR_REGEX
