@@ -8,9 +8,12 @@
 
 #include "base/base.h"
 #include "dataset/dataset.h"
-#include "export/export.h"
+#include "export/bundle.h"
+#include "sim/demos.h"
+#include "sim/eval.h"
 #include "study/internal.h"
 #include "study/study.h"
+#include "train/loop.h"
 
 namespace d3p::study {
 namespace fs = std::filesystem;

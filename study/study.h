@@ -23,9 +23,10 @@
 #include <utility>
 #include <vector>
 
-#include "export/export.h"
-#include "sim/sim.h"
-#include "train/train.h"
+#include "export/policy.h"
+#include "sim/demos.h"
+#include "sim/eval.h"
+#include "train/config.h"
 
 namespace d3p::study {
 
