@@ -1,7 +1,8 @@
 // d3p::base: the plumbing every module needs and none owns. Files are replaced atomically
 // (PATH.partial, fsync, rename, fsync of the folder: a crash leaves the old PATH or the new one,
 // never a torn one), inputs are checked to be regular files and outputs to be none of the
-// inputs (SameFile, by identity), RGB8 images are encoded as PNG, curves are rasterised into PNG
+// inputs (SameFile, by identity), whole files are read (ReadFile), numbers are formatted
+// (FormatG, FormatFixed), RGB8 images are encoded as PNG, curves are rasterised into PNG
 // plots with axis labels, tick values and a legend (a built-in 5x7 bitmap font), and benchmarks
 // take medians of wall times from a steady clock; success counts get Wilson intervals;
 // Version() is the binary's version.
@@ -54,6 +55,11 @@ bool SameFile(const std::string& a, const std::string& b);
 // followed), "PATH: cannot open: <errno text>" when it cannot be stat'ed. Call it before
 // opening an input for reading: opening a FIFO or a device would block or read forever.
 void RequireRegularFile(const std::string& path);
+// The bytes of the regular file at `path`, read whole (text or binary alike, no translation).
+// Throws std::runtime_error as RequireRegularFile does when it is missing or not a regular
+// file, "PATH: cannot read: <errno text>" when it cannot be opened, "PATH: read error" when a
+// read fails.
+std::string ReadFile(const std::string& path);
 // Sets SIGXFSZ to ignored in this process (idempotent), so that a write past the file-size
 // limit (`ulimit -f`) fails with EFBIG, which the writer reports as an error and cleans up
 // after (PATH.partial removed), instead of the kernel killing the process with the partial left
@@ -178,6 +184,14 @@ inline constexpr uint64_t kFnv1aBasis = 14695981039346656037ull;
 // dropped), kept so that existing journals and study run folders keep their names and sums.
 inline constexpr uint64_t kFnv1aLegacyBasis = 1469598103934665603ull;
 uint64_t Fnv1a64(const void* data, size_t size, uint64_t h = kFnv1aBasis);
+
+// ---- number formatting ----
+
+// `v` as printf's "%.*g" writes it with `digits` significant digits, which is what
+// `std::ostream << v` prints at precision `digits` (6, the default): "-1", "1e-05", "0.333333".
+std::string FormatG(double v, int digits = 6);
+// `v` as printf's "%.*f" writes it, `digits` decimals: FormatFixed(0.5, 2) is "0.50".
+std::string FormatFixed(double v, int digits);
 
 // ---- timing ----
 

@@ -1,6 +1,7 @@
 // File identity and kind: SameFile (device + inode, or where a new path would land),
 // RequireRegularFile (refuse FIFOs, devices and folders before anything opens them) and
-// IgnoreFileSizeSignal (a write past `ulimit -f` fails instead of killing the process).
+// IgnoreFileSizeSignal (a write past `ulimit -f` fails instead of killing the process), and
+// ReadFile (a whole file's bytes, the one reader the modules share).
 #include <limits.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -9,6 +10,8 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -68,6 +71,16 @@ void RequireRegularFile(const std::string& path) {
                      : S_ISSOCK(st.st_mode) ? "a socket"
                                             : "not a file";
   throw std::runtime_error(path + ": not a regular file (" + kind + ")");
+}
+
+std::string ReadFile(const std::string& path) {
+  RequireRegularFile(path);  // a FIFO would block the read
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot read: " + std::strerror(errno));
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  if (f.bad() || ss.bad()) throw std::runtime_error(path + ": read error");
+  return ss.str();
 }
 
 }  // namespace d3p::base

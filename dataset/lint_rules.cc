@@ -5,23 +5,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include "base/base.h"
+
 namespace d3p::dataset::internal {
 
-double MedianOf(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  double hi = v[mid];
-  if (v.size() % 2 == 1) return hi;
-  double lo = *std::max_element(v.begin(), v.begin() + mid);
-  return 0.5 * (lo + hi);
-}
+double MedianOf(std::vector<double> v) { return v.empty() ? 0 : base::Median(std::move(v)); }
 
-std::string Num(double v, int digits) {
-  char buf[48];
-  std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
-  return buf;
-}
+std::string Num(double v, int digits) { return base::FormatG(v, digits); }
 
 namespace {
 

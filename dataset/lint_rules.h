@@ -57,9 +57,10 @@ void AddRuns(const std::vector<uint8_t>& bad, int64_t min_run, const std::string
   }
 }
 
-// Median of `v` (the mean of the two middle values for an even count); 0 when empty.
+// base::Median of `v` (the mean of the two middle values for an even count), but 0 when `v` is
+// empty (a file with no well-exposed frames, no episodes): lint's rules then flag nothing.
 double MedianOf(std::vector<double> v);
-// "%.*g" of a value, for details.
+// base::FormatG of a value (4 significant digits unless told), for details.
 std::string Num(double v, int digits = 4);
 
 }  // namespace d3p::dataset::internal

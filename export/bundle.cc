@@ -44,12 +44,8 @@ std::string ReadText(const std::string& path) {
   if (size > kMaxBundleText)
     throw std::runtime_error(path + ": " + std::to_string(size) + " bytes, more than a bundle's " +
                              std::to_string(kMaxBundleText >> 20) + " MiB limit");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot read (not a d3p bundle?)");
-  std::string text(size, '\0');
-  f.read(text.data(), static_cast<std::streamsize>(size));
-  if (static_cast<uintmax_t>(f.gcount()) != size)
-    throw std::runtime_error(path + ": read error (changed while reading?)");
+  std::string text = base::ReadFile(path);
+  if (text.size() != size) throw std::runtime_error(path + ": read error (changed while reading?)");
   return text;
 }
 

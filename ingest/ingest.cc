@@ -21,7 +21,6 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -133,12 +132,6 @@ void RefuseOutputAmongInputs(const std::string& output, const std::vector<std::s
         refuse(input, it->path().string());
     }
   }
-}
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
 }
 
 bool StopRequested(const IngestOptions& o) {
@@ -310,9 +303,9 @@ void CheckOptions(const IngestOptions& o) {
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
     throw std::invalid_argument("ingest: --shard I/N needs 0 <= I < N");
   if (!(o.rate_hz > 0) || !(o.rate_hz <= kMaxRateHz))
-    throw std::invalid_argument("ingest: --rate " + Num(o.rate_hz) +
-                                " is out of range: it must be > 0 and at most " + Num(kMaxRateHz) +
-                                " Hz");
+    throw std::invalid_argument("ingest: --rate " + base::FormatG(o.rate_hz) +
+                                " is out of range: it must be > 0 and at most " +
+                                base::FormatG(kMaxRateHz) + " Hz");
   if (o.image_size < 0) throw std::invalid_argument("ingest: --image-size must be >= 0");
   if (o.update && o.shard_count > 1)
     throw std::invalid_argument(

@@ -22,9 +22,8 @@ namespace fs = std::filesystem;
 // d3p decodes (interop/image.h), before OpenCV reads it.
 // Returns the file's bytes.
 static std::vector<uint8_t> CheckImageFile(const std::string& path) {
-  base::RequireRegularFile(path);
-  std::ifstream f(path, std::ios::binary);
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::string text = base::ReadFile(path);
+  std::vector<uint8_t> bytes(text.begin(), text.end());
   CheckCompressedImageSize(bytes.data(), bytes.size(), path);
   return bytes;
 }

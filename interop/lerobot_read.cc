@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "interop/foreign_common.h"
 #include "interop/interop.h"
 #include "interop/lerobot_util.h"
@@ -189,7 +190,7 @@ std::string LeRobotVersion(const std::string& dir) {
   try {
     const std::string p = dir + "/meta/info.json";
     if (!IsFile(p)) return "";
-    json j = json::parse(internal::ReadFile(p), nullptr, false);
+    json j = json::parse(base::ReadFile(p), nullptr, false);
     if (!j.is_object() || !j.contains("codebase_version") || !j["codebase_version"].is_string())
       return "";
     return VersionOf(j["codebase_version"].get<std::string>());
@@ -271,7 +272,7 @@ void LeRobotReader::Impl::ReadInfoJson() {
     throw std::runtime_error(dir +
                              ": no meta/info.json (not a LeRobot dataset, or an incomplete one)");
   }
-  json j = ParseJson(p, internal::ReadFile(p));
+  json j = ParseJson(p, base::ReadFile(p));
   if (!j.is_object()) throw std::runtime_error(p + ": not a JSON object");
   if (!j.contains("codebase_version") || !j["codebase_version"].is_string())
     throw std::runtime_error(p + ": no codebase_version string");
@@ -454,7 +455,7 @@ void LeRobotReader::Impl::ReadTasks() {
       throw std::runtime_error(pq + ": column " + tasks.info.name + " is not a string column");
     for (size_t i = 0; i < idx.size(); ++i) set(idx[i], tasks.str.at(i), pq);
   } else if (IsFile(jl)) {
-    std::istringstream in(internal::ReadFile(jl));
+    std::istringstream in(base::ReadFile(jl));
     std::string line;
     int n = 0;
     while (std::getline(in, line)) {
@@ -556,7 +557,7 @@ void LeRobotReader::Impl::ReadEpisodesV2() {
   const std::string jl = dir + "/meta/episodes.jsonl";
   if (!IsFile(jl))
     throw std::runtime_error(dir + ": no meta/episodes.jsonl (the v2.1 episode table)");
-  std::istringstream in(internal::ReadFile(jl));
+  std::istringstream in(base::ReadFile(jl));
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {

@@ -2,12 +2,9 @@
 #include "interop/lerobot_util.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 
 namespace d3p::interop::internal {
@@ -54,15 +51,6 @@ std::string FormatTemplate(const std::string& tmpl,
     i = close + 1;
   }
   return out;
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot read: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) throw std::runtime_error(path + ": read error");
-  return ss.str();
 }
 
 double SortedQuantile(const std::vector<double>& sorted, double q) {

@@ -31,9 +31,6 @@ inline constexpr size_t kMaxPadWidth = 32;
 std::string FormatTemplate(const std::string& tmpl,
                            const std::map<std::string, std::string>& values);
 
-// The whole file. Throws std::runtime_error "PATH: cannot read: ..." when it cannot be read.
-std::string ReadFile(const std::string& path);
-
 // numpy.quantile(x, q) with linear interpolation of an already sorted `sorted`; NaN when empty.
 double SortedQuantile(const std::vector<double>& sorted, double q);
 

@@ -8,7 +8,6 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <stdexcept>
 #include <unordered_map>
 #include <unordered_set>
@@ -821,13 +820,10 @@ ValuePtr Load(const std::vector<uint8_t>& bytes, const std::string& where) {
 }
 
 ValuePtr LoadFile(const std::string& path) {
-  struct stat st;  // a FIFO would block the read; a missing file says "cannot open" below
-  if (::stat(path.c_str(), &st) == 0) base::RequireRegularFile(path);
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot open");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (f.bad()) throw std::runtime_error(path + ": read error");
-  return Load(bytes, path);
+  struct stat st;  // a missing file says "cannot open"; ReadFile refuses a FIFO
+  if (::stat(path.c_str(), &st) != 0) throw std::runtime_error(path + ": cannot open");
+  const std::string text = base::ReadFile(path);
+  return Load(std::vector<uint8_t>(text.begin(), text.end()), path);
 }
 
 std::string Describe(const Value& v) {

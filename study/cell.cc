@@ -16,9 +16,9 @@ namespace d3p::study {
 namespace fs = std::filesystem;
 namespace {
 
+using base::ReadFile;
 using internal::FileLock;
 using internal::Fmt;
-using internal::ReadText;
 
 // The cached demos of a cell: made once per (task, count, demo seed, h) under a lock, so
 // concurrent cells wait for the first one instead of racing; split val 0.1, seed 0.
@@ -75,7 +75,7 @@ nlohmann::ordered_json EnsureTrained(const std::string& tdir, train::TrainConfig
     const bool resume = fs::exists(run + "/checkpoint.pt");
     double before = 0;  // seconds of earlier invocations that stopped cleanly
     if (resume && fs::exists(tdir + "/train_seconds.txt"))
-      before = std::stod(ReadText(tdir + "/train_seconds.txt"));
+      before = std::stod(ReadFile(tdir + "/train_seconds.txt"));
     std::cerr << "train: " << what << " seed " << c.seed << ", " << c.steps << " steps"
               << (resume ? " (resuming " + run + "/checkpoint.pt)" : "") << "\n";
     train::TrainCallbacks cb;
@@ -111,7 +111,7 @@ nlohmann::ordered_json EnsureTrained(const std::string& tdir, train::TrainConfig
     base::WriteFileAtomic(train_json, t.dump(2) + "\n");
   }
   *lock = std::move(train_lock);
-  return nlohmann::ordered_json::parse(ReadText(train_json));
+  return nlohmann::ordered_json::parse(ReadFile(train_json));
 }
 
 // The closed-loop results of a cell: per init mode, and the policy as it ran.

@@ -1,4 +1,4 @@
-// d3p::study internals: file reads, locks, formatting, the study-file comparison, cell.json.
+// d3p::study internals: locks, formatting, the study-file comparison, cell.json.
 #include "study/internal.h"
 
 #include <fcntl.h>
@@ -7,22 +7,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "base/base.h"
 
 namespace d3p::study::internal {
-
-std::string ReadText(const std::string& path) {
-  base::RequireRegularFile(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 FileLock::FileLock(const std::string& path, bool wait) {
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -31,11 +20,7 @@ FileLock::FileLock(const std::string& path, bool wait) {
 }
 FileLock::~FileLock() { ::close(fd_); }
 
-std::string Fmt(double v, int digits) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+std::string Fmt(double v, int digits) { return base::FormatFixed(v, digits); }
 
 bool SameStudy(const std::string& a, const std::string& b) {
   return a == b || YAML::Dump(YAML::Load(a)) == YAML::Dump(YAML::Load(b));
@@ -71,7 +56,7 @@ void CheckEval(const nlohmann::json& e, const std::string& path, const std::stri
 }  // namespace
 
 nlohmann::json ReadCellJson(const std::string& path) {
-  const std::string text = ReadText(path);
+  const std::string text = base::ReadFile(path);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);

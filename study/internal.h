@@ -1,15 +1,11 @@
-// d3p::study internals shared by the module's files: whole-file reads that refuse FIFOs, an
-// flock held by RAII, number formatting, the study-file comparison, the checked cell.json.
+// d3p::study internals shared by the module's files: an flock held by RAII, number formatting, the
+// study-file comparison, the checked cell.json.
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
 
 namespace d3p::study::internal {
-
-// The whole file. Throws std::runtime_error "PATH: not a regular file (a FIFO)" (base's
-// RequireRegularFile) or "PATH: cannot read" before anything can block.
-std::string ReadText(const std::string& path);
 
 // An exclusive flock on PATH (created), released by the destructor.
 class FileLock {
@@ -25,7 +21,7 @@ class FileLock {
   bool held_ = false;
 };
 
-// printf "%.*f".
+// base::FormatFixed with one decimal unless told.
 std::string Fmt(double v, int digits = 1);
 
 // Whether two study file texts are the same study whatever their comments and layout

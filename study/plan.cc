@@ -36,8 +36,7 @@ Grid MakeGrid(const PlanOptions& o) {
   g.have_dir = !o.dir.empty();
   g.dir = g.have_dir ? fs::absolute(o.dir).lexically_normal().string() : std::string("DIR");
   if (g.have_dir && fs::exists(g.dir + "/study.yaml")) {
-    if (!internal::SameStudy(internal::ReadText(g.dir + "/study.yaml"),
-                             internal::ReadText(o.study_file)))
+    if (!internal::SameStudy(base::ReadFile(g.dir + "/study.yaml"), base::ReadFile(o.study_file)))
       throw std::invalid_argument(g.dir + ": holds a different study (" + g.dir +
                                   "/study.yaml differs from " + o.study_file + ")");
   }

@@ -26,8 +26,8 @@ namespace d3p::study {
 namespace fs = std::filesystem;
 namespace {
 
+using base::ReadFile;
 using internal::Fmt;
-using internal::ReadText;
 using internal::SameStudy;
 
 std::string SelfExe() {
@@ -40,11 +40,11 @@ std::string SelfExe() {
 // Copies STUDY into DIR/study.yaml, or checks that DIR holds the same study.
 Spec PrepareDir(const std::string& study_file, const std::string& dir) {
   const Spec spec = LoadSpec(study_file);
-  const std::string text = ReadText(study_file);
+  const std::string text = ReadFile(study_file);
   fs::create_directories(dir + "/cells");
   const std::string copy = dir + "/study.yaml";
   if (fs::exists(copy)) {
-    const std::string held = ReadText(copy);
+    const std::string held = ReadFile(copy);
     if (held != text) {
       if (!SameStudy(held, text))
         throw std::invalid_argument(dir + ": holds a different study (" + copy + " differs from " +
@@ -216,7 +216,7 @@ int RunLocal(const std::string& dir, const std::vector<Cell>& cells, std::vector
       ++done;
       std::string res;
       try {
-        const auto j = nlohmann::json::parse(ReadText(CellJson(dir, cell)));
+        const auto j = nlohmann::json::parse(ReadFile(CellJson(dir, cell)));
         for (const auto& [mode, e] : j["eval"].items())
           res += " " + mode + " " + std::to_string(e["successes"].get<int>()) + "/" +
                  std::to_string(e["episodes"].get<int>());
@@ -232,7 +232,7 @@ int RunLocal(const std::string& dir, const std::vector<Cell>& cells, std::vector
                                           : "signal " + std::to_string(WTERMSIG(status));
       std::string err;
       if (fs::exists(CellDir(dir, cell) + "/error.txt"))
-        err = ": " + ReadText(CellDir(dir, cell) + "/error.txt");
+        err = ": " + ReadFile(CellDir(dir, cell) + "/error.txt");
       while (!err.empty() && err.back() == '\n') err.pop_back();
       std::cerr << "study: [" << done + failed << "/" << total << "] FAILED " << cell.id << " ("
                 << why << ")" << err << "; log " << CellDir(dir, cell) << "/cell.log\n";

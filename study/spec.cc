@@ -337,7 +337,7 @@ Spec ParseSpec(const std::string& text, const std::string& origin) {
 Spec LoadSpec(const std::string& path) {
   std::string text;
   try {
-    text = internal::ReadText(path);
+    text = base::ReadFile(path);
   } catch (const std::runtime_error& e) {
     const std::string m = e.what();
     if (m == path + ": cannot read")
@@ -437,7 +437,7 @@ std::string TrainDir(const std::string& dir, const Spec& s, const Cell& cell) {
     if (name.rfind(prefix, 0) != 0 || !fs::exists(yaml, ec)) continue;
     train::TrainConfig old;
     try {
-      train::ApplyYaml(internal::ReadText(yaml.string()), yaml.string(), &old);
+      train::ApplyYaml(base::ReadFile(yaml.string()), yaml.string(), &old);
     } catch (const std::exception&) {
       continue;  // a key today's d3p does not know: another training
     }

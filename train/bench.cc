@@ -80,13 +80,6 @@ TrainConfig PresetFor(const BenchOptions& o, const std::string& name, int thread
   return c;
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 // Runs `cmd` through the shell; its stdout. Throws naming the command when it fails.
 std::string RunPeer(const std::string& cmd) {
   std::string out;
@@ -202,21 +195,15 @@ json RunWorld(const BenchOptions& o, int world, int threads) {
     if (codes[r] != 0 && failure.empty())
       failure = "rank " + std::to_string(r) + " of " + std::to_string(world) +
                 (codes[r] < 0 ? " did not finish" : " exited " + std::to_string(codes[r])) + ": " +
-                Slurp(logs[r]).substr(0, 2000);
+                base::ReadFile(logs[r]).substr(0, 2000);
   }
-  const std::string out = Slurp(logs[0]);
+  const std::string out = base::ReadFile(logs[0]);
   for (const auto& l : logs) fs::remove(l);
   if (!failure.empty()) throw std::runtime_error("bench train --world: " + failure);
   const auto brace = out.find('{');
   if (brace == std::string::npos)
     throw std::runtime_error("bench train --world: rank 0 printed no result: " + out);
   return json::parse(out.substr(brace));
-}
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
 }
 
 BenchResult BenchWorlds(const BenchOptions& o) {
@@ -260,11 +247,11 @@ BenchResult BenchWorlds(const BenchOptions& o) {
     if (o.progress)
       o.progress(name + " x" + std::to_string(w) + " rank" + (w > 1 ? "s" : "") + " (batch " +
                  std::to_string(o.batch_size) + "/rank, " + std::to_string(t) + " thread" +
-                 (t > 1 ? "s" : "") + "/rank): " + Num(1.0 / row.step_s_median) + " steps/s, " +
-                 Num(row.samples_per_s) + " samples/s, allreduce " +
-                 Num(100 * row.allreduce_share) + "% of step time, throughput " +
-                 Num(row.throughput_vs_1) + "x of 1 rank, scaling efficiency " +
-                 Num(100 * row.scaling_efficiency) + "%");
+                 (t > 1 ? "s" : "") + "/rank): " + base::FormatG(1.0 / row.step_s_median) +
+                 " steps/s, " + base::FormatG(row.samples_per_s) + " samples/s, allreduce " +
+                 base::FormatG(100 * row.allreduce_share) + "% of step time, throughput " +
+                 base::FormatG(row.throughput_vs_1) + "x of 1 rank, scaling efficiency " +
+                 base::FormatG(100 * row.scaling_efficiency) + "%");
   }
   return result;
 }
@@ -301,10 +288,10 @@ BenchResult Bench(const BenchOptions& o) {
     if (o.progress) {
       std::string line = name + " (" + std::to_string(row.parameters) + " params, batch " +
                          std::to_string(o.batch_size) + ", " + model::Name(o.device) + "): d3p " +
-                         Num(1.0 / row.d3p_step_s) + " steps/s";
+                         base::FormatG(1.0 / row.d3p_step_s) + " steps/s";
       if (row.pytorch_step_s > 0)
-        line += ", PyTorch " + Num(1.0 / row.pytorch_step_s) + " steps/s, ratio " +
-                Num(row.pytorch_step_s / row.d3p_step_s) + "x";
+        line += ", PyTorch " + base::FormatG(1.0 / row.pytorch_step_s) + " steps/s, ratio " +
+                base::FormatG(row.pytorch_step_s / row.d3p_step_s) + "x";
       o.progress(line);
     }
     result.presets.push_back(row);
@@ -327,8 +314,9 @@ BenchResult Bench(const BenchOptions& o) {
     result.data_wait_share = r.data_wait_share;
     result.data_run_steps_per_s = r.steps_per_s;
     if (o.progress)
-      o.progress("tiny on " + o.data + ": " + Num(r.steps_per_s) + " steps/s, data wait " +
-                 Num(100 * r.data_wait_share) + "% of step time");
+      o.progress("tiny on " + o.data + ": " + base::FormatG(r.steps_per_s) +
+                 " steps/s, data wait " + base::FormatG(100 * r.data_wait_share) +
+                 "% of step time");
   }
   return result;
 }

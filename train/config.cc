@@ -6,11 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <functional>
-#include <iomanip>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <tuple>
 
@@ -212,11 +209,7 @@ const std::vector<Field>& Fields() {
 }
 
 // A value as a user wrote it: -1 for a count, not -1.000000; 1e-05 for a rate.
-std::string Num(double v) {
-  std::ostringstream o;
-  o << std::setprecision(12) << v;
-  return o.str();
-}
+std::string Num(double v) { return base::FormatG(v, 12); }
 void Positive(const std::string& key, double v) {
   if (!(v > 0)) throw std::invalid_argument("config key '" + key + "': must be > 0, got " + Num(v));
 }
@@ -289,12 +282,7 @@ std::pair<std::string, std::string> PresetText(const std::string& name, const st
     const std::string path = dir + "/" + name + ".yaml";
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) throw unknown(path + " missing ($D3P_CONFIG_DIR)");
-    base::RequireRegularFile(path);
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot read config file");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return {ss.str(), path};
+    return {base::ReadFile(path), path};
   }
   for (const auto& [n, text] : internal::PresetFiles())
     if (n == name) return {text, "preset " + name + " (configs/" + name + ".yaml, built in)"};
@@ -372,12 +360,7 @@ void ApplyYaml(const std::string& text, const std::string& origin, TrainConfig* 
 }
 
 void ApplyYamlFile(const std::string& path, TrainConfig* config) {
-  base::RequireRegularFile(path);  // a FIFO would block
-  std::ifstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot read config file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  ApplyYaml(ss.str(), path, config);
+  ApplyYaml(base::ReadFile(path), path, config);
 }
 
 TrainConfig LoadPreset(const std::string& name) {

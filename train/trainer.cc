@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "train/loader.h"
 #include "train/state.h"
 
@@ -37,13 +38,6 @@ model::TensorBatch ToDevice(const HostBatch& h, const BatchShape& s, const torch
   if (s.history > 0)
     t.history = ToTensor(h.history, {b, 2, s.history, s.views, 3, s.size, s.size}, dev);
   return t;
-}
-
-std::string Fmt(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
 }
 
 // The keys a resumed run may change. batch_size is the per-rank batch: a resume with another
@@ -272,7 +266,8 @@ void AfterStep(Run& x, LogRow& row, TrainResult* result) {
         Validate(x.state.ema, x.src, c, x.state.alphas_cumprod, x.state.device, x.global_batch);
     row.values["val_loss"] = result->val_loss;
     if (x.cb.message)
-      x.cb.message("step " + std::to_string(at) + ": val loss (EMA) " + Fmt(result->val_loss));
+      x.cb.message("step " + std::to_string(at) + ": val loss (EMA) " +
+                   base::FormatG(result->val_loss));
   }
   if (x.lead && (at % c.log_every == 0 || last || row.values.count("val_loss"))) {
     WriteLogRow(x.log, row);
@@ -302,8 +297,9 @@ bool RunStep(Run& x, Loader& loader, int64_t step, int64_t first, Timing* timing
   if (!r.bad_term.empty()) {
     x.Save();
     throw std::runtime_error("step " + std::to_string(step + 1) + ": loss term '" + r.bad_term +
-                             "' is " + Fmt(r.values.at(r.bad_term)) + "; stopped, checkpoint " +
-                             x.ckpt + " holds the state before this step");
+                             "' is " + base::FormatG(r.values.at(r.bad_term)) +
+                             "; stopped, checkpoint " + x.ckpt +
+                             " holds the state before this step");
   }
   x.state.run.sample_cursor = hb.cursor + hb.global_b;
   const double t2 = Now();

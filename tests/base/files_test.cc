@@ -1,5 +1,6 @@
 // SameFile compares by identity (device + inode, or where a new path lands), not by spelling;
-// RequireRegularFile refuses FIFOs, folders and devices and names missing files.
+// RequireRegularFile refuses FIFOs, folders and devices and names missing files; ReadFile reads
+// a file whole.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -82,6 +83,31 @@ TEST(RequireRegularFile, RefusesFifosFoldersAndDevices) {
   EXPECT_EQ(ErrorOf("/dev/null"), "/dev/null: not a regular file (a character device)");
   EXPECT_EQ(ErrorOf(dir + "/missing.h5"), dir + "/missing.h5: no such file");
   EXPECT_EQ(ErrorOf(dir + "/f.h5/below"), dir + "/f.h5/below: no such file");
+}
+
+TEST(ReadFile, ReadsBytesWholeAndNamesTheFile) {
+  const std::string dir = TempDir("read");
+  const std::string bytes("a\0b\r\nc", 6);
+  std::ofstream(dir + "/f.bin", std::ios::binary) << bytes;
+  EXPECT_EQ(d3p::base::ReadFile(dir + "/f.bin"), bytes);
+  std::ofstream(dir + "/empty.txt");
+  EXPECT_EQ(d3p::base::ReadFile(dir + "/empty.txt"), "");
+  auto error_of = [](const std::string& path) {
+    try {
+      d3p::base::ReadFile(path);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error_of(dir + "/missing.txt"), dir + "/missing.txt: no such file");
+  ASSERT_EQ(mkfifo((dir + "/fifo").c_str(), 0600), 0);
+  EXPECT_EQ(error_of(dir + "/fifo"), dir + "/fifo: not a regular file (a FIFO)");
+  if (geteuid() != 0) {  // root reads anything
+    std::ofstream(dir + "/locked.txt") << "x";
+    fs::permissions(dir + "/locked.txt", fs::perms::none);
+    EXPECT_EQ(error_of(dir + "/locked.txt").rfind(dir + "/locked.txt: cannot read: ", 0), 0u);
+  }
 }
 
 }  // namespace
