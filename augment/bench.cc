@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -96,11 +95,11 @@ BenchResult Bench(const BenchOptions& o) {
   std::vector<float> out(2 * kBenchViews * image_bytes);  // [V, 2, 3, H, W]
   std::vector<double> secs;
   for (int r = 0; r < o.repeats; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const base::Stopwatch t0;
     for (int i = 0; i < o.samples; ++i)
       AugmentSample(aug, i, i / 32, &ptrs[(i % kSamples) * 2 * kBenchViews], kBenchViews, o.size,
                     o.size, out.data());
-    secs.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    secs.push_back(t0.Seconds());
   }
   BenchResult result;
   result.samples_per_s = o.samples / base::Median(secs);

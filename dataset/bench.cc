@@ -3,7 +3,6 @@
 // --cache-mb, the Reader with its frame cache beside the Reader without one on the same ids.
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -19,14 +18,14 @@ namespace {
 template <typename Fn>
 double RunThreads(int threads, int64_t n, Fn fn) {
   std::atomic<int64_t> next{0};
-  const auto t0 = std::chrono::steady_clock::now();
+  const base::Stopwatch t0;
   std::vector<std::thread> pool;
   for (int k = 0; k < threads; ++k)
     pool.emplace_back([&, k] {
       for (int64_t i; (i = next.fetch_add(1)) < n;) fn(k, i);
     });
   for (auto& th : pool) th.join();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return t0.Seconds();
 }
 
 // splitmix64's finaliser, as train/loader.cc seeds its epochs with.

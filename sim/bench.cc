@@ -1,7 +1,6 @@
 // `d3p bench sim`: control steps/s with both cameras rendered, physics alone in the same run,
 // and the wall time of one expert demo episode.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -18,7 +17,7 @@ double TimeSteps(Task& task, int steps, uint64_t seed) {
   Observation ob;
   if (task.spec().family != "builtin") {  // a peer task: a slow circle of end-effector deltas
     std::vector<float> a(task.action_dim(), 0.0f);
-    const auto t0 = std::chrono::steady_clock::now();
+    const base::Stopwatch t0;
     for (int k = 0; k < steps; ++k) {
       if (task.steps() >= task.max_steps()) task.Reset(seed, InitMode::kFixed);
       const double phase = 2 * 3.14159265358979 * k / 50.0;
@@ -27,10 +26,10 @@ double TimeSteps(Task& task, int steps, uint64_t seed) {
       task.Step(a);
       task.Observe(&ob);
     }
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return t0.Seconds();
   }
   std::vector<float> action(kActionDim);
-  const auto t0 = std::chrono::steady_clock::now();
+  const base::Stopwatch t0;
   for (int k = 0; k < steps; ++k) {
     const double phase = 2 * 3.14159265358979 * k / 50.0;
     for (int j = 0; j < kNumArmJoints; ++j)
@@ -39,7 +38,7 @@ double TimeSteps(Task& task, int steps, uint64_t seed) {
     task.Step(action);
     task.Observe(&ob);
   }
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return t0.Seconds();
 }
 
 }  // namespace
@@ -54,9 +53,9 @@ BenchResult BenchSim(const BenchOptions& o) {
   for (int k = 0; k < o.repeats; ++k) {
     t_full.push_back(TimeSteps(rendered, o.steps, o.seed));
     t_phys.push_back(TimeSteps(physics, o.steps, o.seed));
-    const auto t0 = std::chrono::steady_clock::now();
+    const base::Stopwatch t0;
     const DemoResult demo = RunExpert(rendered, o.seed + k, InitMode::kFixed);
-    t_demo.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    t_demo.push_back(t0.Seconds());
     r.demo_episode_steps = static_cast<int>(demo.episode.num_frames);
   }
   const double full = base::Median(t_full), phys = base::Median(t_phys);

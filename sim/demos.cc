@@ -1,6 +1,5 @@
 // Expert demonstrations to disk: a d3p dataset (dataset::Writer) or RLBench-style folders.
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -14,10 +13,6 @@ namespace d3p::sim {
 namespace {
 
 namespace fs = std::filesystem;
-
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void Check(const DemoOptions& o) {
   if (o.episodes < 1) throw std::invalid_argument("sim demos: -n must be >= 1");
@@ -35,7 +30,7 @@ std::string ActionName(ActionConvention a) {
 DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
                        const dataset::WriterOptions& writer_options) {
   Check(options);
-  const auto t0 = std::chrono::steady_clock::now();
+  const base::Stopwatch t0;
   Task task(TaskOptions{options.task, options.image_size, {}});
   const TaskSpec& spec = task.spec();
   dataset::WriterOptions wo = writer_options;
@@ -91,7 +86,7 @@ DemoSummary WriteDemos(const std::string& path, const DemoOptions& options,
     throw std::runtime_error(path + ": no successful demo in " + std::to_string(options.episodes) +
                              " episodes; nothing written");
   writer.Finish();
-  sum.seconds = Seconds(t0);
+  sum.seconds = t0.Seconds();
   return sum;
 }
 
@@ -100,7 +95,7 @@ DemoSummary WriteRlbenchDemos(const std::string& dir, const DemoOptions& options
   if (DescribeTask(options.task).family != "builtin")
     throw std::invalid_argument("sim demos: RLBench folders are for the built-in tasks, not " +
                                 options.task);
-  const auto t0 = std::chrono::steady_clock::now();
+  const base::Stopwatch t0;
   const fs::path episodes = fs::path(dir) / "variation0" / "episodes";
   std::error_code ec;
   fs::create_directories(episodes, ec);
@@ -174,7 +169,7 @@ DemoSummary WriteRlbenchDemos(const std::string& dir, const DemoOptions& options
   if (sum.episodes == 0)
     throw std::runtime_error(dir + ": no successful demo in " + std::to_string(options.episodes) +
                              " episodes; nothing written");
-  sum.seconds = Seconds(t0);
+  sum.seconds = t0.Seconds();
   return sum;
 }
 

@@ -1,5 +1,4 @@
 // Closed-loop evaluation of a controller on the built-in tasks (`d3p sim eval`).
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -45,7 +44,7 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
   to.image_size = o.image_size;
   Task task(to);
   EvalResult result;
-  const auto t0 = std::chrono::steady_clock::now();
+  const base::Stopwatch t0;
   Observation obs;
   for (int i = 0; i < o.episodes; ++i) {
     EvalEpisode run;
@@ -127,7 +126,7 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
   result.episodes = o.episodes;
   result.success_rate = static_cast<double>(result.successes) / o.episodes;
   std::tie(result.ci_low, result.ci_high) = base::Wilson(result.successes, o.episodes);
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.seconds = t0.Seconds();
   return result;
 }
 
