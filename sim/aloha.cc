@@ -34,16 +34,6 @@ const AlohaConfig kAloha[] = {
      "bimanual_viperx_ee_transfer_cube.xml", false},
     {"aloha/insertion", "bimanual_viperx_insertion.xml", "bimanual_viperx_ee_insertion.xml", true},
 };
-const AlohaConfig* Find(const std::string& task) {
-  for (const AlohaConfig& c : kAloha)
-    if (task == c.name) return &c;
-  return nullptr;
-}
-
-double Uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1p-53);
-}
-
 int GeomId(const mjModel* m, const char* name, const char* xml) {
   const int id = mj_name2id(m, mjOBJ_GEOM, name);
   if (id < 0)
@@ -416,16 +406,12 @@ class AlohaTask : public PeerTask {
 
 }  // namespace
 
-bool IsAlohaTask(const std::string& task) { return Find(task) != nullptr; }
+bool IsAlohaTask(const std::string& task) { return FindByName(kAloha, task) != nullptr; }
 
-std::vector<std::string> AlohaTaskNames() {
-  std::vector<std::string> names;
-  for (const AlohaConfig& c : kAloha) names.push_back(c.name);
-  return names;
-}
+std::vector<std::string> AlohaTaskNames() { return NamesOf(kAloha); }
 
 std::unique_ptr<PeerTask> MakeAlohaTask(const TaskOptions& options) {
-  const AlohaConfig* c = Find(options.task);
+  const AlohaConfig* c = FindByName(kAloha, options.task);
   if (!c) throw std::invalid_argument("unknown task '" + options.task + "'");
   return std::make_unique<AlohaTask>(*c, options);
 }

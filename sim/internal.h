@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -63,7 +64,27 @@ struct Pose {
   std::array<double, 4> quat{1, 0, 0, 0};  // w x y z, world
 };
 
-// ---- peer benchmark tasks (metaworld.cc, metaworld_experts.cc) ----
+// ---- peer benchmark tasks (metaworld.cc, metaworld_experts.cc, aloha.cc) ----
+
+// Uniform double in [lo, hi) from the top 53 bits of `rng`: the same on every platform.
+inline double Uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1p-53);
+}
+// The row of a peer family's config table whose `name` is `task`; nullptr when none is.
+template <typename Config, size_t N>
+const Config* FindByName(const Config (&table)[N], const std::string& task) {
+  for (const Config& c : table)
+    if (task == c.name) return &c;
+  return nullptr;
+}
+// The `name`s of a peer family's config table, in order.
+template <typename Config, size_t N>
+std::vector<std::string> NamesOf(const Config (&table)[N]) {
+  std::vector<std::string> names;
+  for (const Config& c : table) names.push_back(c.name);
+  return names;
+}
+
 // A task that is not built on the built-in arm: Task forwards every call to it.
 class PeerTask {
  public:

@@ -88,17 +88,6 @@ const MwConfig kConfigs[] = {
      {0.1, 0.9, 0.3}},
 };
 
-const MwConfig* FindConfig(const std::string& task) {
-  for (const MwConfig& c : kConfigs)
-    if (task == c.name) return &c;
-  return nullptr;
-}
-
-// Uniform double in [lo, hi) from the top 53 bits: the same on every platform.
-double Uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1p-53);
-}
-
 int Id(const mjModel* m, int type, const char* name, const char* xml) {
   const int id = mj_name2id(m, type, name);
   if (id < 0)
@@ -516,16 +505,12 @@ mjModel* LoadAssetScene(const std::vector<AssetFile>& files, const char* xml,
   return LoadFromVfs(vfs_files, xml, where + " asset", where + " scene " + xml);
 }
 
-bool IsMetaWorldTask(const std::string& task) { return FindConfig(task) != nullptr; }
+bool IsMetaWorldTask(const std::string& task) { return FindByName(kConfigs, task) != nullptr; }
 
-std::vector<std::string> MetaWorldTaskNames() {
-  std::vector<std::string> names;
-  for (const MwConfig& c : kConfigs) names.push_back(c.name);
-  return names;
-}
+std::vector<std::string> MetaWorldTaskNames() { return NamesOf(kConfigs); }
 
 std::unique_ptr<PeerTask> MakeMetaWorldTask(const TaskOptions& options) {
-  const MwConfig* c = FindConfig(options.task);
+  const MwConfig* c = FindByName(kConfigs, options.task);
   if (!c) throw std::invalid_argument("unknown task '" + options.task + "'");
   return std::make_unique<MetaWorldTask>(*c, options);
 }
