@@ -10,11 +10,8 @@
 namespace d3p::tools {
 
 void AddDistillCommand(CLI::App& app) {
-  struct Opts : RunFlags {
+  struct Opts : RunFlags, ConfigFlags {
     std::string teacher, config, preset, data, out;
-    model::Device device = model::Device::kCpu;
-    int64_t steps = 0, seed = 0;
-    int batch = 0;
     bool authors = false, count = false;
     std::vector<std::string> sets;
   };
@@ -37,20 +34,14 @@ void AddDistillCommand(CLI::App& app) {
                   "teacher's config)");
   cmd->add_option("--config", o->config, "YAML applied after the preset");
   cmd->add_option("--data", o->data, "dataset (default: the teacher's; must be the same data)");
-  CLI::Option* steps = cmd->add_option("--steps", o->steps, "total optimizer steps (>= 1)");
-  CLI::Option* batch = cmd->add_option("--batch-size", o->batch, "batch size (>= 1)");
-  CLI::Option* seed = cmd->add_option("--seed", o->seed,
-                                      "seed of the student's weights, "
-                                      "sampler and draws (>= 0)");
-  CLI::Option* device = AddEnumOption(cmd, "--device", &o->device,
-                                      {model::Device::kCpu, model::Device::kCuda}, "cpu or cuda");
+  AddConfigFlags(cmd, o.get(), "seed of the student's weights, sampler and draws (>= 0)");
   cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
   cmd->add_flag("--authors", o->authors,
                 "the authors' code exactly: AdamW beta1 0.05, the visual chunk conditioned on "
                 "the fused feature at test time, test-time-loss steps drawn from {0, 1, 2}");
   AddRunFlags(cmd, o.get());
   cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
-  cmd->callback([o, steps, batch, seed, device] {
+  cmd->callback([o] {
     train::TrainConfig c = train::ReadRunConfig(o->teacher);
     if (!c.student_down_dims.empty())
       throw std::invalid_argument(o->teacher +
@@ -69,15 +60,7 @@ void AddDistillCommand(CLI::App& app) {
     if (!o->data.empty()) c.data = o->data;
     c.teacher = o->teacher;
     c.out = o->out;
-    if (device->count()) c.device = o->device;
-    if (steps->count()) c.steps = o->steps;
-    if (batch->count()) c.batch_size = o->batch;
-    if (seed->count()) {
-      if (o->seed < 0)
-        throw std::invalid_argument("--seed " + std::to_string(o->seed) +
-                                    ": config key 'seed' must be >= 0");
-      c.seed = static_cast<uint64_t>(o->seed);
-    }
+    ApplyConfigFlags(*o, &c);
     if (c.student_down_dims.empty())
       throw std::invalid_argument("--preset " + preset +
                                   ": sets no student_down_dims (use cm "

@@ -19,6 +19,26 @@ void ApplySets(const std::vector<std::string>& sets, train::TrainConfig* c) {
   }
 }
 
+void AddConfigFlags(CLI::App* cmd, ConfigFlags* f, const std::string& seed_help) {
+  f->steps_given = cmd->add_option("--steps", f->steps, "total optimizer steps (>= 1)");
+  f->batch_given = cmd->add_option("--batch-size", f->batch, "batch size (>= 1)");
+  f->seed_given = cmd->add_option("--seed", f->seed, seed_help);
+  f->device_given = AddEnumOption(cmd, "--device", &f->device,
+                                  {model::Device::kCpu, model::Device::kCuda}, "cpu or cuda");
+}
+
+void ApplyConfigFlags(const ConfigFlags& f, train::TrainConfig* c) {
+  if (f.device_given->count()) c->device = f.device;
+  if (f.steps_given->count()) c->steps = f.steps;
+  if (f.batch_given->count()) c->batch_size = f.batch;
+  if (f.seed_given->count()) {
+    if (f.seed < 0)
+      throw std::invalid_argument("--seed " + std::to_string(f.seed) +
+                                  ": config key 'seed' must be >= 0");
+    c->seed = static_cast<uint64_t>(f.seed);
+  }
+}
+
 void PrintCount(const train::TrainConfig& c, bool json) {
   model::ParameterCount pc = train::CountParameters(c);
   if (json) {
@@ -101,12 +121,8 @@ void RunTraining(const train::TrainConfig& c, const RunFlags& flags) {
 }
 
 void AddTrainCommand(CLI::App& app) {
-  struct Opts : RunFlags {
+  struct Opts : RunFlags, ConfigFlags {
     std::string config, preset, data, out;
-    model::Device device = model::Device::kCpu;
-    int64_t steps = 0;
-    int batch = 0;
-    int64_t seed = 0;
     bool count = false;
     std::vector<std::string> sets;
   };
@@ -128,33 +144,19 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--preset", o->preset, "preset name (tiny, paper, authors, dp_star, ...)");
   cmd->add_option("--data", o->data, "d3p dataset .h5");
   cmd->add_option("--out", o->out, "run folder");
-  // Given or not is the option's count (no sentinel value): a given value, however bad, reaches
-  // ValidateConfig, which names the key.
-  CLI::Option* steps = cmd->add_option("--steps", o->steps, "total optimizer steps (>= 1)");
-  CLI::Option* batch = cmd->add_option("--batch-size", o->batch, "batch size (>= 1)");
-  CLI::Option* seed =
-      cmd->add_option("--seed", o->seed, "seed of weights, sampler, augmentation and noise (>= 0)");
-  CLI::Option* device = AddEnumOption(cmd, "--device", &o->device,
-                                      {model::Device::kCpu, model::Device::kCuda}, "cpu or cuda");
+  AddConfigFlags(cmd, o.get(), "seed of weights, sampler, augmentation and noise (>= 0)");
   cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
   AddRunFlags(cmd, o.get());
   cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
-  cmd->callback([o, steps, batch, seed, device] {
+  cmd->callback([o] {
     train::TrainConfig c;
     if (!o->preset.empty()) c = train::LoadPreset(o->preset);
     if (!o->config.empty()) train::ApplyYamlFile(o->config, &c);
     ApplySets(o->sets, &c);
     if (!o->data.empty()) c.data = o->data;
     if (!o->out.empty()) c.out = o->out;
-    if (device->count()) c.device = o->device;
-    if (steps->count()) c.steps = o->steps;
-    if (batch->count()) c.batch_size = o->batch;
-    if (seed->count()) {
-      if (o->seed < 0)
-        throw std::invalid_argument("--seed " + std::to_string(o->seed) +
-                                    ": config key 'seed' must be >= 0");
-      c.seed = static_cast<uint64_t>(o->seed);
-    }  // steps and batch size: ValidateConfig (CountParameters, Train) names the key
+    ApplyConfigFlags(*o,
+                     &c);  // steps and batch: ValidateConfig (CountParameters, Train) names them
     if (o->count) return PrintCount(c, o->json);
     RunTraining(c, *o);
   });
