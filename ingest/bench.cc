@@ -3,7 +3,6 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -12,6 +11,7 @@
 
 #include "base/base.h"
 #include "ingest/ingest.h"
+#include "ingest/messages.h"
 #include "ingest/recording.h"
 
 namespace d3p::ingest {
@@ -22,33 +22,7 @@ namespace fs = std::filesystem;
 constexpr int kWidth = 640, kHeight = 480;
 constexpr int64_t kStartNs = 1700000000LL * 1000000000LL;
 
-// Little-endian XCDR1 message bytes (encapsulation header first).
-struct Cdr {
-  std::vector<uint8_t> b{0, 1, 0, 0};
-  void Align(size_t a) {
-    while ((b.size() - 4) % a) b.push_back(0);
-  }
-  void U32(uint32_t v) {
-    Align(4);
-    for (int i = 0; i < 4; ++i) b.push_back(uint8_t(v >> (8 * i)));
-  }
-  void F64(double d) {
-    Align(8);
-    uint64_t v;
-    std::memcpy(&v, &d, 8);
-    for (int i = 0; i < 8; ++i) b.push_back(uint8_t(v >> (8 * i)));
-  }
-  void Str(const std::string& s) {
-    U32(uint32_t(s.size() + 1));
-    b.insert(b.end(), s.begin(), s.end());
-    b.push_back(0);
-  }
-  void Header(int64_t ns) {
-    U32(uint32_t(ns / 1000000000));
-    U32(uint32_t(ns % 1000000000));
-    Str("f");
-  }
-};
+using internal::CdrWriter;
 
 // A detailed 640x480 frame (noise + moving shapes), JPEG quality 85.
 std::vector<uint8_t> MakeJpeg(int i, int cam, cv::RNG* rng) {
@@ -78,8 +52,8 @@ std::vector<std::vector<uint8_t>> WriteRecording(const std::string& path, int fr
     const int64_t t = kStartNs + i * 1000000000LL / 30;
     for (int cam = 0; cam < 2; ++cam) {
       jpegs.push_back(MakeJpeg(i, cam, &rng));
-      Cdr c;
-      c.Header(t);
+      CdrWriter c;
+      c.Header(t, "f");
       c.Str("jpeg");
       c.U32(uint32_t(jpegs.back().size()));
       c.b.insert(c.b.end(), jpegs.back().begin(), jpegs.back().end());
@@ -87,8 +61,8 @@ std::vector<std::vector<uint8_t>> WriteRecording(const std::string& path, int fr
     }
     for (int k = 0; k < 500 / 30 + 1; ++k) {
       const int64_t tj = t + k * 2000000LL;
-      Cdr c;
-      c.Header(tj);
+      CdrWriter c;
+      c.Header(tj, "f");
       c.U32(9);
       for (int j = 0; j < 9; ++j) c.Str("j" + std::to_string(j));
       c.U32(9);

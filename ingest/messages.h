@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -72,5 +73,36 @@ double DecodeFloat64(const uint8_t* data, size_t size, Wire wire);  // std_msgs/
 int64_t DecodeHeaderStamp(const uint8_t* data, size_t size, Wire wire);
 // Whether messages of `type` (normalized) start with a std_msgs/Header.
 bool HasHeader(const std::string& type);
+
+// Little-endian XCDR1 message bytes (encapsulation header first), for the messages the ingest
+// bench and the tests write by hand.
+struct CdrWriter {
+  std::vector<uint8_t> b{0, 1, 0, 0};
+  void Align(size_t a) {
+    while ((b.size() - 4) % a) b.push_back(0);
+  }
+  void U8(uint8_t v) { b.push_back(v); }
+  void U32(uint32_t v) {
+    Align(4);
+    for (int i = 0; i < 4; ++i) b.push_back(uint8_t(v >> (8 * i)));
+  }
+  void F64(double d) {
+    Align(8);
+    uint64_t v;
+    std::memcpy(&v, &d, 8);
+    for (int i = 0; i < 8; ++i) b.push_back(uint8_t(v >> (8 * i)));
+  }
+  void Str(const std::string& s) {
+    U32(uint32_t(s.size() + 1));
+    b.insert(b.end(), s.begin(), s.end());
+    b.push_back(0);
+  }
+  // A std_msgs/Header: stamp `ns`, `frame_id`.
+  void Header(int64_t ns, const std::string& frame_id) {
+    U32(uint32_t(ns / 1000000000));
+    U32(uint32_t(ns % 1000000000));
+    Str(frame_id);
+  }
+};
 
 }  // namespace d3p::ingest::internal

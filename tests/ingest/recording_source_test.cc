@@ -105,7 +105,7 @@ void WriteTwoCameras(const std::string& path) {
   const uint16_t js = w.Channel("/joint_states", "sensor_msgs/msg/JointState", "");
   auto image = [&](uint16_t ch, int64_t t, int h, int wd, int salt) {
     Cdr c;
-    c.Header(t);
+    c.Header(t, "base");
     c.U32(uint32_t(h));
     c.U32(uint32_t(wd));
     c.Str("rgb8");

@@ -5,50 +5,24 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <string>
 #include <vector>
 
+#include "ingest/messages.h"
 #include "ingest/recording.h"
 
 namespace d3p::ingest::testing {
 
 inline constexpr int64_t kTeleopT0 = 1700000000LL * 1000000000LL;
 
-// Little-endian XCDR1 message bytes (encapsulation header first).
-struct Cdr {
-  std::vector<uint8_t> b{0, 1, 0, 0};
-  void Align(size_t a) {
-    while ((b.size() - 4) % a) b.push_back(0);
-  }
-  void U8(uint8_t v) { b.push_back(v); }
-  void U32(uint32_t v) {
-    Align(4);
-    for (int i = 0; i < 4; ++i) b.push_back(uint8_t(v >> (8 * i)));
-  }
-  void F64(double d) {
-    Align(8);
-    uint64_t v;
-    std::memcpy(&v, &d, 8);
-    for (int i = 0; i < 8; ++i) b.push_back(uint8_t(v >> (8 * i)));
-  }
-  void Str(const std::string& s) {
-    U32(uint32_t(s.size() + 1));
-    b.insert(b.end(), s.begin(), s.end());
-    b.push_back(0);
-  }
-  void Header(int64_t ns) {
-    U32(uint32_t(ns / 1000000000));
-    U32(uint32_t(ns % 1000000000));
-    Str("base");
-  }
-};
+// The hand-written messages' bytes (ingest/messages.h).
+using Cdr = internal::CdrWriter;
 
 // A sensor_msgs/JointState (no velocities, no efforts).
 inline std::vector<uint8_t> JointState(int64_t t, const std::vector<std::string>& names,
                                        const std::vector<double>& positions) {
   Cdr c;
-  c.Header(t);
+  c.Header(t, "base");
   c.U32(uint32_t(names.size()));
   for (const std::string& n : names) c.Str(n);
   c.U32(uint32_t(positions.size()));
@@ -72,7 +46,7 @@ inline void WriteTeleop(const std::string& path, double seconds = 2.0, bool bad_
     const int64_t t = kTeleopT0 + k * 10000000LL;
     if (k % 5 == 0) {
       Cdr c;
-      c.Header(t);
+      c.Header(t, "base");
       c.U32(12);
       c.U32(16);
       c.Str("rgb8");
