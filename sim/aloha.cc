@@ -411,9 +411,7 @@ bool IsAlohaTask(const std::string& task) { return FindByName(kAloha, task) != n
 std::vector<std::string> AlohaTaskNames() { return NamesOf(kAloha); }
 
 std::unique_ptr<PeerTask> MakeAlohaTask(const TaskOptions& options) {
-  const AlohaConfig* c = FindByName(kAloha, options.task);
-  if (!c) throw std::invalid_argument("unknown task '" + options.task + "'");
-  return std::make_unique<AlohaTask>(*c, options);
+  return MakeByName<AlohaTask>(kAloha, options);
 }
 
 }  // namespace d3p::sim::internal

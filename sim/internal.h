@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -66,25 +67,6 @@ struct Pose {
 
 // ---- peer benchmark tasks (metaworld.cc, metaworld_experts.cc, aloha.cc) ----
 
-// Uniform double in [lo, hi) from the top 53 bits of `rng`: the same on every platform.
-inline double Uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1p-53);
-}
-// The row of a peer family's config table whose `name` is `task`; nullptr when none is.
-template <typename Config, size_t N>
-const Config* FindByName(const Config (&table)[N], const std::string& task) {
-  for (const Config& c : table)
-    if (task == c.name) return &c;
-  return nullptr;
-}
-// The `name`s of a peer family's config table, in order.
-template <typename Config, size_t N>
-std::vector<std::string> NamesOf(const Config (&table)[N]) {
-  std::vector<std::string> names;
-  for (const Config& c : table) names.push_back(c.name);
-  return names;
-}
-
 // A task that is not built on the built-in arm: Task forwards every call to it.
 class PeerTask {
  public:
@@ -111,6 +93,32 @@ class PeerTask {
   virtual double SuccessThreshold() const = 0;
   virtual void Refresh() = 0;
 };
+// Uniform double in [lo, hi) from the top 53 bits of `rng`: the same on every platform.
+inline double Uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1p-53);
+}
+// The row of a peer family's config table whose `name` is `task`; nullptr when none is.
+template <typename Config, size_t N>
+const Config* FindByName(const Config (&table)[N], const std::string& task) {
+  for (const Config& c : table)
+    if (task == c.name) return &c;
+  return nullptr;
+}
+// A `Task` (a PeerTask built from a config row and the options) for options.task, looked up in
+// `table`. Throws std::invalid_argument "unknown task 'NAME'" when no row has that name.
+template <typename Task, typename Config, size_t N>
+std::unique_ptr<PeerTask> MakeByName(const Config (&table)[N], const TaskOptions& options) {
+  const Config* c = FindByName(table, options.task);
+  if (!c) throw std::invalid_argument("unknown task '" + options.task + "'");
+  return std::make_unique<Task>(*c, options);
+}
+// The `name`s of a peer family's config table, in order.
+template <typename Config, size_t N>
+std::vector<std::string> NamesOf(const Config (&table)[N]) {
+  std::vector<std::string> names;
+  for (const Config& c : table) names.push_back(c.name);
+  return names;
+}
 // Meta-World's scripted policies (metaworld/policies/sawyer_*_v3_policy.py) on the 39-d
 // observation: [dx, dy, dz, grab], unclipped (the environment clips).
 std::vector<float> MetaWorldExpertAction(const std::string& task, const double* obs);

@@ -510,9 +510,7 @@ bool IsMetaWorldTask(const std::string& task) { return FindByName(kConfigs, task
 std::vector<std::string> MetaWorldTaskNames() { return NamesOf(kConfigs); }
 
 std::unique_ptr<PeerTask> MakeMetaWorldTask(const TaskOptions& options) {
-  const MwConfig* c = FindByName(kConfigs, options.task);
-  if (!c) throw std::invalid_argument("unknown task '" + options.task + "'");
-  return std::make_unique<MetaWorldTask>(*c, options);
+  return MakeByName<MetaWorldTask>(kConfigs, options);
 }
 
 }  // namespace d3p::sim::internal
