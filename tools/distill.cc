@@ -13,7 +13,6 @@ void AddDistillCommand(CLI::App& app) {
   struct Opts : RunFlags, ConfigFlags {
     std::string teacher, config, preset, data, out;
     bool authors = false, count = false;
-    std::vector<std::string> sets;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand(
@@ -35,7 +34,6 @@ void AddDistillCommand(CLI::App& app) {
   cmd->add_option("--config", o->config, "YAML applied after the preset");
   cmd->add_option("--data", o->data, "dataset (default: the teacher's; must be the same data)");
   AddConfigFlags(cmd, o.get(), "seed of the student's weights, sampler and draws (>= 0)");
-  cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
   cmd->add_flag("--authors", o->authors,
                 "the authors' code exactly: AdamW beta1 0.05, the visual chunk conditioned on "
                 "the fused feature at test time, test-time-loss steps drawn from {0, 1, 2}");

@@ -25,6 +25,7 @@ void AddConfigFlags(CLI::App* cmd, ConfigFlags* f, const std::string& seed_help)
   f->seed_given = cmd->add_option("--seed", f->seed, seed_help);
   f->device_given = AddEnumOption(cmd, "--device", &f->device,
                                   {model::Device::kCpu, model::Device::kCuda}, "cpu or cuda");
+  cmd->add_option("--set", f->sets, "override any config key: KEY=VALUE (YAML value)");
 }
 
 void ApplyConfigFlags(const ConfigFlags& f, train::TrainConfig* c) {
@@ -124,7 +125,6 @@ void AddTrainCommand(CLI::App& app) {
   struct Opts : RunFlags, ConfigFlags {
     std::string config, preset, data, out;
     bool count = false;
-    std::vector<std::string> sets;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand(
@@ -145,7 +145,6 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--data", o->data, "d3p dataset .h5");
   cmd->add_option("--out", o->out, "run folder");
   AddConfigFlags(cmd, o.get(), "seed of weights, sampler, augmentation and noise (>= 0)");
-  cmd->add_option("--set", o->sets, "override any config key: KEY=VALUE (YAML value)");
   AddRunFlags(cmd, o.get());
   cmd->add_flag("--count-params", o->count, "print the parameter count of the model and exit");
   cmd->callback([o] {

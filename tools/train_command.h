@@ -17,12 +17,14 @@ struct RunFlags {
 };
 // --resume, --auto-resume, --dist-timeout, --bucket-mb, --json.
 void AddRunFlags(CLI::App* cmd, RunFlags* flags);
-// --steps, --batch-size, --seed, --device. Given or not is the option's count (no sentinel
-// value): a given value, however bad, reaches ValidateConfig, which names the key.
+// --steps, --batch-size, --seed, --device, then --set (ApplySets). Given or not is the option's
+// count (no sentinel value): a given value, however bad, reaches ValidateConfig, which names the
+// key.
 struct ConfigFlags {
   model::Device device = model::Device::kCpu;
   int64_t steps = 0, seed = 0;
   int batch = 0;
+  std::vector<std::string> sets;
   CLI::Option *steps_given = nullptr, *batch_given = nullptr, *seed_given = nullptr,
               *device_given = nullptr;
 };
