@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "interop/foreign_common.h"
 #include "interop/interop.h"
 #include "interop/lerobot_util.h"
@@ -141,7 +142,7 @@ std::vector<std::string> Strings(const parquet::Column& c, int64_t row) {
 // counting every line from 1.
 template <typename F>
 void ForEachLine(const std::string& path, F on_line) {
-  std::istringstream in(internal::ReadFile(path));
+  std::istringstream in(base::ReadFile(path));
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
@@ -204,7 +205,7 @@ std::string LeRobotVersion(const std::string& dir) {
   try {
     const std::string p = dir + "/meta/info.json";
     if (!IsFile(p)) return "";
-    json j = json::parse(internal::ReadFile(p), nullptr, false);
+    json j = json::parse(base::ReadFile(p), nullptr, false);
     if (!j.is_object() || !j.contains("codebase_version") || !j["codebase_version"].is_string())
       return "";
     return VersionOf(j["codebase_version"].get<std::string>());
@@ -295,7 +296,7 @@ void LeRobotReader::Impl::ReadInfoJson() {
     throw std::runtime_error(dir +
                              ": no meta/info.json (not a LeRobot dataset, or an incomplete one)");
   }
-  json j = ParseJson(p, internal::ReadFile(p));
+  json j = ParseJson(p, base::ReadFile(p));
   if (!j.is_object()) throw std::runtime_error(p + ": not a JSON object");
   if (!j.contains("codebase_version") || !j["codebase_version"].is_string())
     throw std::runtime_error(p + ": no codebase_version string");
