@@ -26,7 +26,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cc
           "-DASSETS=${assets_arg}" -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   DEPENDS ${asset_files} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake VERBATIM)
 d3p_module(view
-  SOURCES server.cc dataset_item.cc folders.cc util.cc ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cc
+  SOURCES server.cc connections.cc dataset_item.cc folders.cc util.cc ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cc
   PUBLIC_DEPS Threads::Threads
   PRIVATE_DEPS d3p::base d3p::dataset d3p::augment nlohmann_json::nlohmann_json
                PkgConfig::HTTPLIB opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,9 +1,10 @@
 // The folder items: a training run (config.yaml, log.jsonl, curves.png), a bundle (bundle.json,
 // config.yaml, evaluation JSON next to it) and a study (study.yaml, cells/*/cell.json, report).
-// Every file is opened through ResolveInside, so nothing outside the folder is read.
+// Every file is opened through InsideFile (by descriptor, no symlink followed after the check,
+// regular files only), so nothing outside the folder is read and no FIFO blocks a request.
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
 
@@ -20,7 +21,7 @@ constexpr int64_t kMaxLogChunk = 2 << 20;  // log.jsonl bytes per /api/run/log a
 // The file's text, or null when it does not exist; 403 when it leads outside.
 json OptionalText(const std::string& root, const std::string& rel) {
   try {
-    return ReadFileBounded(ResolveInside(root, rel), kMaxDocBytes);
+    return ReadInside(root, rel, kMaxDocBytes);
   } catch (const HttpError& e) {
     if (e.status == 404) return nullptr;
     throw;
@@ -122,23 +123,18 @@ std::string RunJson(const std::string& root) {
 std::string RunLogJson(const std::string& root, int64_t since) {
   json rows = json::array();
   int64_t size = 0, next = since, bad = 0;
-  std::string path;
+  std::unique_ptr<InsideFile> log;
   try {
-    path = ResolveInside(root, "log.jsonl");
+    log = std::make_unique<InsideFile>(root, "log.jsonl");
   } catch (const HttpError& e) {
     if (e.status != 404) throw;
   }
-  if (!path.empty()) {
-    std::ifstream f(path, std::ios::binary);
-    f.seekg(0, std::ios::end);
-    size = std::max<int64_t>(0, static_cast<int64_t>(f.tellg()));
+  if (log) {
+    size = log->size();
     if (since > size)
       throw HttpError{416, "since " + std::to_string(since) + " is past the log's end (" +
                                std::to_string(size) + " bytes): it was rewritten, start at 0"};
-    std::string chunk(static_cast<size_t>(std::min(kMaxLogChunk, size - since)), '\0');
-    f.seekg(since);
-    f.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-    chunk.resize(static_cast<size_t>(f.gcount()));
+    const std::string chunk = log->Read(since, kMaxLogChunk);
     size_t end = chunk.rfind('\n');
     if (end == std::string::npos) {
       // No whole line yet; a line longer than a chunk is skipped as bad.

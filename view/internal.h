@@ -43,8 +43,29 @@ int64_t QueryIndex(const Query& q, const std::string& key, int64_t lo, int64_t h
 // HttpError 403 (outside) or 404 (missing). `rel` must be a plain relative name list
 // ([A-Za-z0-9_.-] parts joined by '/', no "." or ".." part; "." alone is the item): else 400.
 std::string ResolveInside(const std::string& root, const std::string& rel);
-// The whole file, at most `max_bytes` (HttpError 413 when larger, 404 when unreadable).
-std::string ReadFileBounded(const std::string& path, int64_t max_bytes);
+// The file `rel` of the item (ResolveInside's rules), opened by descriptor: from the item's
+// folder, each component of its resolved path is opened with openat(O_NOFOLLOW | O_NONBLOCK), so
+// a part swapped for a symlink after the check is refused (403), not followed out of the item,
+// and the file read is the one checked: a regular file (a FIFO or a device: 403 naming it).
+class InsideFile {
+ public:
+  InsideFile(const std::string& root, const std::string& rel);
+  ~InsideFile();
+  InsideFile(const InsideFile&) = delete;
+  InsideFile& operator=(const InsideFile&) = delete;
+  int64_t size() const { return size_; }
+  // At most `max_bytes` from `offset` (fewer at the end); HttpError 500 naming the file on a
+  // read error.
+  std::string Read(int64_t offset, int64_t max_bytes) const;
+
+ private:
+  std::string rel_;
+  int fd_ = -1;
+  int64_t size_ = 0;
+};
+// The whole file `rel` of the item, at most `max_bytes` (HttpError 413 when larger; else as
+// InsideFile).
+std::string ReadInside(const std::string& root, const std::string& rel, int64_t max_bytes);
 // Encodes [H, W, 3] RGB as "png" (base::EncodePng) or "jpg" (OpenCV, quality 90).
 Reply ImageReply(const std::vector<uint8_t>& rgb, int height, int width, const std::string& fmt);
 

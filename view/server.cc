@@ -2,7 +2,10 @@
 // page and the JSON/image API of one item. Only the fixed routes below exist; every handler
 // runs inside Guard, which turns HttpError into its 4xx and anything else into a 500 with a
 // JSON body, so no request ends the process.
+#include <arpa/inet.h>
 #include <httplib.h>
+#include <netdb.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
 
 #include <chrono>
@@ -10,7 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
+#include "view/connections.h"
 #include "view/internal.h"
 #include "view/view.h"
 
@@ -134,7 +139,7 @@ void AddDatasetRoutes(httplib::Server& svr, const internal::DatasetItem& d) {
 }
 
 Reply FileReply(const std::string& root, const std::string& rel, const char* type) {
-  return Reply{200, type, internal::ReadFileBounded(internal::ResolveInside(root, rel), 64 << 20)};
+  return Reply{200, type, internal::ReadInside(root, rel, 64 << 20)};
 }
 
 void AddFolderRoutes(httplib::Server& svr, ItemKind kind, const std::string& root) {
@@ -170,6 +175,37 @@ void AddFolderRoutes(httplib::Server& svr, ItemKind kind, const std::string& roo
             }));
 }
 
+// True when `host` names only loopback addresses (127.0.0.0/8, ::1, ::ffff:127.x.y.z): a literal
+// in any form the resolver takes (127.0.0.2, 127.1) or a name (localhost, or a name /etc/hosts
+// gives 127.0.1.1).
+bool IsLoopback(const std::string& host) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* list = nullptr;
+  if (getaddrinfo(host.c_str(), nullptr, &hints, &list) != 0 || !list) return false;
+  bool all = true;
+  for (const addrinfo* a = list; a; a = a->ai_next) {
+    if (a->ai_family == AF_INET) {
+      const auto* v4 = reinterpret_cast<const sockaddr_in*>(a->ai_addr);
+      all = all && (ntohl(v4->sin_addr.s_addr) >> 24) == 127;
+    } else if (a->ai_family == AF_INET6) {
+      const in6_addr& v6 = reinterpret_cast<const sockaddr_in6*>(a->ai_addr)->sin6_addr;
+      all = all &&
+            (IN6_IS_ADDR_LOOPBACK(&v6) || (IN6_IS_ADDR_V4MAPPED(&v6) && v6.s6_addr[12] == 127));
+    } else {
+      all = false;
+    }
+  }
+  freeaddrinfo(list);
+  return all;
+}
+
+// The host as a URL and a Host header name it: IPv6 in brackets.
+std::string UrlHost(const std::string& host) {
+  return host.find(':') != std::string::npos ? "[" + host + "]" : host;
+}
+
 void AddAssetRoutes(httplib::Server& svr) {
   auto asset = [](const std::string& path) {
     return Guard([path](const auto&) {
@@ -198,13 +234,10 @@ void Serve(const ViewOptions& options, const std::atomic<bool>* stop,
   if (kind == ItemKind::kDataset)
     data = std::make_unique<internal::DatasetItem>(options.path, options.lint_threads);
 
-  httplib::Server svr;
-  const int threads = std::max(1, options.server_threads);
-  svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-  svr.set_payload_max_length(4096);
-  svr.set_read_timeout(5, 0);
-  svr.set_write_timeout(5, 0);
-  svr.set_keep_alive_max_count(1000);
+  // Requests are read whole by the gate before a worker answers them: slow clients hold no
+  // worker (connections.h).
+  internal::GatedServer svr(options.server_threads);
+  svr.set_payload_max_length(internal::kMaxBody);
   // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, which lets a second server
   // bind the same port and silently share its connections.
   svr.set_socket_options([](int sock) {
@@ -228,17 +261,16 @@ void Serve(const ViewOptions& options, const std::atomic<bool>* stop,
   // unparsable or unsatisfiable Range headers with 416).
   // On loopback, only Host headers naming loopback are served: a web page elsewhere cannot
   // reach the server through a name that resolves to 127.0.0.1 (DNS rebinding).
-  const bool loopback =
-      options.host == "127.0.0.1" || options.host == "::1" || options.host == "localhost";
+  const bool loopback = IsLoopback(options.host);
+  std::vector<std::string> names = {"127.0.0.1", "localhost", "[::1]", UrlHost(options.host)};
   auto bound_port = std::make_shared<std::atomic<int>>(0);
-  svr.set_pre_routing_handler([loopback, bound_port](const httplib::Request& req,
-                                                     httplib::Response& res) {
+  svr.set_pre_routing_handler([loopback, names, bound_port](const httplib::Request& req,
+                                                            httplib::Response& res) {
     if (loopback) {
       const std::string host = req.get_header_value("Host");
       const std::string port = ":" + std::to_string(bound_port->load());
       bool ok = false;
-      for (const char* name : {"127.0.0.1", "localhost", "[::1]"})
-        ok = ok || host == name + port || host == name;
+      for (const std::string& name : names) ok = ok || host == name + port || host == name;
       if (!ok) {
         SendError(res, 403, "Host '" + host.substr(0, 100) + "' is not this loopback server");
         return httplib::Server::HandlerResponse::Handled;
@@ -270,10 +302,8 @@ void Serve(const ViewOptions& options, const std::atomic<bool>* stop,
                              ": cannot listen (in use, or not an address of this machine)");
   }
   bound_port->store(port);
-  const bool v6 = options.host.find(':') != std::string::npos;
   if (on_listening)
-    on_listening("http://" + (v6 ? "[" + options.host + "]" : options.host) + ":" +
-                 std::to_string(port) + "/");
+    on_listening("http://" + UrlHost(options.host) + ":" + std::to_string(port) + "/");
   std::atomic<bool> done{false};
   std::thread watcher([&] {
     while (!done.load() && !(stop && stop->load()))
@@ -283,6 +313,7 @@ void Serve(const ViewOptions& options, const std::atomic<bool>* stop,
   svr.listen_after_bind();
   done.store(true);
   watcher.join();
+  svr.Shutdown();
 }
 
 }  // namespace d3p::view

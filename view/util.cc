@@ -1,7 +1,13 @@
 // Parameter checks, files resolved inside the opened item, image encoding.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <climits>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -62,20 +68,81 @@ std::string ResolveInside(const std::string& root, const std::string& rel) {
   return real;
 }
 
-std::string ReadFileBounded(const std::string& path, int64_t max_bytes) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw HttpError{404, "cannot read a file of the item"};
-  f.seekg(0, std::ios::end);
-  const std::streamoff size = f.tellg();
-  if (size < 0) throw HttpError{404, "cannot read a file of the item"};
-  if (size > max_bytes)
-    throw HttpError{413,
-                    "a file of the item is larger than " + std::to_string(max_bytes) + " bytes"};
-  std::string s(static_cast<size_t>(size), '\0');
-  f.seekg(0);
-  f.read(s.data(), size);
-  s.resize(static_cast<size_t>(f.gcount()));
+namespace {
+
+// A descriptor closed when it goes out of scope.
+struct Fd {
+  int fd = -1;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+}  // namespace
+
+InsideFile::InsideFile(const std::string& root, const std::string& rel) : rel_(rel) {
+  const std::string real = ResolveInside(root, rel);
+  const std::string root_real = ResolveInside(root, ".");
+  Fd dir{::open(root_real.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC)};
+  if (dir.fd < 0) throw HttpError{404, "the opened item is gone"};
+  // Walk the resolved path below the item (it holds no symlink now): a component that is one
+  // when it is opened was swapped in after the check.
+  if (real.size() <= root_real.size() + 1) throw HttpError{403, rel + ": not a file of the item"};
+  const std::string below = real.substr(root_real.size() + 1);
+  for (size_t a = 0;;) {
+    const size_t b = below.find('/', a);
+    const bool last = b == std::string::npos;
+    const std::string part = below.substr(a, last ? std::string::npos : b - a);
+    const int flags = O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC | (last ? 0 : O_DIRECTORY);
+    const int fd = ::openat(dir.fd, part.c_str(), flags);
+    if (fd < 0 && (errno == ELOOP || errno == ENOTDIR))
+      throw HttpError{403, rel + ": changed into a symbolic link while it was opened; not served"};
+    if (fd < 0 && errno == ENOENT) throw HttpError{404, rel + ": no such file"};
+    if (fd < 0) throw HttpError{500, rel + ": cannot open: " + std::strerror(errno)};
+    if (last) {
+      fd_ = fd;
+      break;
+    }
+    ::close(dir.fd);
+    dir.fd = fd;
+    a = b + 1;
+  }
+  // base's check, on what was opened (/proc/self/fd/N is that file, not a path to look up
+  // again), its message naming the item's file: a FIFO would block the reader forever.
+  try {
+    base::RequireRegularFile("/proc/self/fd/" + std::to_string(fd_));
+  } catch (const std::runtime_error& e) {
+    ::close(fd_);
+    const std::string what = e.what();
+    throw HttpError{403, rel + what.substr(std::min(what.find(": "), what.size()))};
+  }
+  struct stat st;
+  ::fstat(fd_, &st);
+  size_ = static_cast<int64_t>(st.st_size);
+}
+
+InsideFile::~InsideFile() { ::close(fd_); }
+
+std::string InsideFile::Read(int64_t offset, int64_t max_bytes) const {
+  std::string s(static_cast<size_t>(std::max<int64_t>(0, std::min(max_bytes, size_ - offset))),
+                '\0');
+  size_t got = 0;
+  while (got < s.size()) {
+    const ssize_t n = ::pread(fd_, s.data() + got, s.size() - got, offset + got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw HttpError{500, rel_ + ": cannot read: " + std::strerror(errno)};
+    if (n == 0) break;  // shorter than it was
+    got += static_cast<size_t>(n);
+  }
+  s.resize(got);
   return s;
+}
+
+std::string ReadInside(const std::string& root, const std::string& rel, int64_t max_bytes) {
+  const InsideFile f(root, rel);
+  if (f.size() > max_bytes)
+    throw HttpError{413, rel + ": larger than " + std::to_string(max_bytes) + " bytes"};
+  return f.Read(0, max_bytes);
 }
 
 Reply ImageReply(const std::vector<uint8_t>& rgb, int height, int width, const std::string& fmt) {

@@ -1,8 +1,9 @@
 # d3p view (issue 17): the page in headless Chromium (Selenium), abuse of the HTTP API, a run
-# folder growing under an open page, a real study and bundle; and the text of the PNG plots
+# folder growing under an open page, a real study and bundle, issue 33's slow clients, FIFOs,
+# symlink swaps and Host checks on any loopback address; and the text of the PNG plots
 # d3p writes (curves.png, the infer plot). Chromium, chromedriver and python3-selenium missing
 # is a failure naming `make deps`, never a skip.
-foreach(t browser abuse run_live)
+foreach(t browser abuse run_live hardening)
   add_test(NAME view_${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_py.sh ${t}_test.py
                                   $<TARGET_FILE:d3p> ${CMAKE_BINARY_DIR})
   set_tests_properties(view_${t} PROPERTIES LABELS view TIMEOUT 120)

@@ -26,7 +26,8 @@ def check(cond, msg):
 
 
 class Server:
-    """`d3p view PATH --port 0` as a child; .url is http://127.0.0.1:PORT (no slash)."""
+    """`d3p view PATH --port 0` as a child; .url is http://127.0.0.1:PORT (no slash; another
+    127/8 address with --host)."""
 
     def __init__(self, d3p, path, *extra):
         self.proc = subprocess.Popen([d3p, "view", path, "--port", "0", *extra],
@@ -35,7 +36,7 @@ class Server:
         atexit.register(self.kill)  # a failing test leaves no server behind
         line = self.proc.stdout.readline()
         self.startup_s = time.monotonic() - self.t0
-        m = re.match(r"d3p view: serving (.*) at (http://127\.0\.0\.1:\d+)/ \(Ctrl-C to stop\)$",
+        m = re.match(r"d3p view: serving (.*) at (http://127\.[0-9.]+:\d+)/ \(Ctrl-C to stop\)$",
                      line.rstrip("\n"))
         if not m:
             self.proc.kill()
