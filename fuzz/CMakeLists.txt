@@ -1,7 +1,7 @@
 # libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
 # messages, rosbag2 .db3 images; the pickle reader of RLBench demos; d3p's PNG decoder; the zarr
 # replay-buffer parsers (.zarray, chunk codecs, zip central directory); the parquet reader
-# (interop/: thrift footer, pages, levels, codecs).
+# (interop/: thrift footer, pages, levels, codecs); the MP4 reader (interop/video*.cc, FFmpeg).
 #
 # Two ways in:
 #  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
@@ -64,10 +64,19 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_link_libraries(d3p_fuzz_parquet PRIVATE ${SNAPPY_LIBRARY} PkgConfig::ZSTD PkgConfig::LZ4
                         BZip2::BZip2 ZLIB::ZLIB)
   set(D3P_FUZZ_PARQUET d3p_fuzz_parquet)
+  # The video reader (interop/video*.cc) over FFmpeg's libraries (not instrumented).
+  pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+  add_library(d3p_fuzz_video STATIC ${I}/video.cc ${I}/video_reader.cc ${D3P_ROOT}/base/files.cc
+              ${D3P_ROOT}/base/atomic.cc ${D3P_ROOT}/base/timing.cc)
+  target_compile_options(d3p_fuzz_video PRIVATE ${D3P_FUZZ_FLAGS})
+  target_include_directories(d3p_fuzz_video PUBLIC ${D3P_ROOT})
+  target_link_libraries(d3p_fuzz_video PRIVATE PkgConfig::FFMPEG Threads::Threads)
+  set(D3P_FUZZ_VIDEO d3p_fuzz_video)
 else()
   set(D3P_FUZZ_FLAGS)
   set(D3P_FUZZ_PARSERS d3p::ingest)
   set(D3P_FUZZ_PARQUET d3p::interop)
+  set(D3P_FUZZ_VIDEO d3p::interop)
   set(D3P_ROOT ${PROJECT_SOURCE_DIR})
 endif()
 
@@ -84,12 +93,16 @@ foreach(t mcap ros1 cdr db3 pickle png zarr)
   set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz)
 endforeach()
 
-# The parquet reader: its own library (interop/ is not among the ingest parsers).
-add_executable(fuzz_parquet fuzz_parquet.cc)
-target_compile_options(fuzz_parquet PRIVATE ${D3P_FUZZ_FLAGS})
+# The parquet reader and the MP4 (video) reader: their own libraries (interop/ is not among the
+# ingest parsers).
+foreach(t parquet mp4)
+  add_executable(fuzz_${t} fuzz_${t}.cc)
+  target_compile_options(fuzz_${t} PRIVATE ${D3P_FUZZ_FLAGS})
+  target_include_directories(fuzz_${t} PRIVATE ${D3P_ROOT})
+  add_test(NAME fuzz_${t}
+           COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec $<TARGET_FILE:fuzz_${t}> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_${t}- scratch_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz)
+endforeach()
 target_link_libraries(fuzz_parquet PRIVATE ${D3P_FUZZ_PARQUET} -fsanitize=fuzzer,address)
-target_include_directories(fuzz_parquet PRIVATE ${D3P_ROOT})
-add_test(NAME fuzz_parquet
-         COMMAND bash -c "rm -rf scratch_parquet && mkdir -p scratch_parquet && exec $<TARGET_FILE:fuzz_parquet> -max_total_time=${FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_parquet- scratch_parquet ${CMAKE_CURRENT_SOURCE_DIR}/corpus/parquet"
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(fuzz_parquet PROPERTIES LABELS fuzz)
+target_link_libraries(fuzz_mp4 PRIVATE ${D3P_FUZZ_VIDEO} -fsanitize=fuzzer,address)
