@@ -147,15 +147,28 @@ struct Task::Impl {
   int object_geom = -1;  // handle / button cap geom
   int target_site = -1;  // handle / button_top site
   float button_rgba[4] = {};
-  std::vector<double> home;  // [7]
+  std::vector<double> home;       // [7]
+  int finger_geom[2] = {-1, -1};  // finger_left / finger_right
   bool success = false;
   int steps = 0;
   double gripper_cmd = 1;  // last gripper command (1 open, 0 close)
+  // The success rules' state, updated each substep (UpdateSuccess): open_drawer sums the
+  // drawer's opening travel made while the handle is grasped, push_button counts the
+  // consecutive substeps the cap has been held down by a fingertip.
+  double grasped_travel_m = 0;
+  double last_object_q = 0;
+  int pressed_substeps = 0;
+  // What the rules before issue 30 measured (any drawer opening, a cap held down by any geom),
+  // kept so that the tests can show the random baseline would have passed them.
+  double max_open_m = 0;
+  int down_substeps = 0, max_down_substeps = 0;
 
   ~Impl();
   void SetArmTargets(const double* q, double gripper_open);
   void Substep();
   double Progress() const;
+  // Whether the object geom (handle / cap) touches finger f (0 left, 1 right) this substep.
+  bool FingerTouches(int f) const;
   void UpdateSuccess();
 };
 

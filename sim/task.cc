@@ -14,8 +14,10 @@ using internal::TaskKind;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kFingerOpen = 0.04;       // m, each finger
-constexpr double kDrawerSuccess = 0.15;    // m
+constexpr double kDrawerSuccess = 0.15;    // m open
+constexpr double kDrawerPull = 0.10;       // m of it pulled while grasped
 constexpr double kButtonSuccess = -0.008;  // m
+constexpr int kPressDwell = 100;           // substeps held down by a finger (0.2 s)
 // Panda's "ready" pose; in this model it puts the tool point ~0.45 m in front of the base,
 // pointing down.
 constexpr double kHome[kNumArmJoints] = {0, -0.785, 0, -2.356, 0, 1.571, 0.785};
@@ -92,14 +94,40 @@ double Task::Impl::Progress() const {
   return kind == TaskKind::kOpenDrawer ? q : -q;
 }
 
-void Task::Impl::UpdateSuccess() {
-  if (success) return;
-  const double q = data->qpos[object_qpos];
-  success = kind == TaskKind::kOpenDrawer ? q >= kDrawerSuccess : q <= kButtonSuccess;
-  if (success && kind == TaskKind::kPushButton) {
-    const float lit[4] = {0.15f, 0.85f, 0.2f, 1.0f};
-    std::copy(lit, lit + 4, model->geom_rgba + 4 * object_geom);
+bool Task::Impl::FingerTouches(int f) const {
+  for (int i = 0; i < data->ncon; ++i) {
+    const mjContact& c = data->contact[i];
+    if ((c.geom1 == object_geom && c.geom2 == finger_geom[f]) ||
+        (c.geom2 == object_geom && c.geom1 == finger_geom[f]))
+      return true;
   }
+  return false;
+}
+
+// open_drawer: the drawer open by kDrawerSuccess at a moment the handle is grasped (gripper
+// commanded closed, both fingers touching the handle geom), with at least kDrawerPull of the
+// opening made while grasped. push_button: the cap down by kButtonSuccess with a finger
+// touching it for kPressDwell consecutive substeps. Uniform random joint targets knock the
+// drawer open and hit the cap with arm links (docs/sim.md); neither counts.
+void Task::Impl::UpdateSuccess() {
+  const double q = data->qpos[object_qpos];
+  if (kind == TaskKind::kOpenDrawer) {
+    const bool grasped = gripper_cmd < 0.5 && FingerTouches(0) && FingerTouches(1);
+    if (grasped) grasped_travel_m += std::max(0.0, q - last_object_q);
+    last_object_q = q;
+    max_open_m = std::max(max_open_m, q);
+    if (!success) success = grasped && q >= kDrawerSuccess && grasped_travel_m >= kDrawerPull;
+    return;
+  }
+  const bool down = q <= kButtonSuccess;
+  down_substeps = down ? down_substeps + 1 : 0;
+  max_down_substeps = std::max(max_down_substeps, down_substeps);
+  const bool touched = FingerTouches(0) || FingerTouches(1);
+  pressed_substeps = down && touched ? pressed_substeps + 1 : 0;
+  if (success || pressed_substeps < kPressDwell) return;
+  success = true;
+  const float lit[4] = {0.15f, 0.85f, 0.2f, 1.0f};
+  std::copy(lit, lit + 4, model->geom_rgba + 4 * object_geom);
 }
 
 Task::Task(const TaskOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -138,6 +166,7 @@ Task::Task(const TaskOptions& options) : impl_(std::make_unique<Impl>()) {
     const int id = Id(m, mjOBJ_JOINT, fingers[f], options.task);
     t.finger_qpos[f] = m->jnt_qposadr[id];
     t.finger_dof[f] = m->jnt_dofadr[id];
+    t.finger_geom[f] = Id(m, mjOBJ_GEOM, fingers[f], options.task);
   }
   if (m->nu != 9) throw std::runtime_error("sim: model " + options.task + ".xml: nu != 9");
   t.tcp_site = Id(m, mjOBJ_SITE, "tcp", options.task);
@@ -224,6 +253,8 @@ void Task::Reset(uint64_t seed, InitMode init) {
   t.SetArmTargets(q, 1.0);
   t.success = false;
   t.steps = 0;
+  t.grasped_travel_m = t.last_object_q = t.max_open_m = 0;
+  t.pressed_substeps = t.down_substeps = t.max_down_substeps = 0;
   mj_forward(m, t.data);
 }
 

@@ -1,7 +1,10 @@
 <!-- d3p task open_drawer: pull the drawer of a cabinet open by its handle. The cabinet's
      placement (body "cabinet": x, y, yaw) is randomized per episode by the task code; the
-     drawer slides along the cabinet's -x (joint "drawer", 0 .. 0.22 m). Success: drawer open
-     by at least 0.15 m. -->
+     drawer slides along the cabinet's -x (joint "drawer", 0 .. 0.22 m). Success (sim/task.cc):
+     drawer open by at least 0.15 m while the handle is grasped (gripper commanded closed, both
+     finger geoms touching geom "handle"), at least 0.10 m of the opening made while grasped. A
+     drawer knocked open by the arm does not count (it did until issue 30: random joint targets
+     passed 36/40). -->
 <mujoco model="open_drawer">
   <include file="arm.xml"/>
   <asset>

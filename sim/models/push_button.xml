@@ -1,7 +1,9 @@
 <!-- d3p task push_button: press a spring-loaded button on the table. The button's placement
      (body "button_base": x, y) is randomized per episode by the task code; the cap rides a
-     vertical slide joint ("button", -0.015 .. 0 m, spring to 0). Success: the cap pressed down
-     by at least 0.008 m (latched: once pressed, the episode counts as a success). -->
+     vertical slide joint ("button", -0.015 .. 0 m, spring to 0). Success (sim/task.cc): the
+     cap held down by at least 0.008 m with a finger geom touching geom "button" for 0.2 s
+     (100 consecutive substeps); latched, and the cap turns green. A cap hit by an arm link or
+     the palm does not count (it did until issue 30: random joint targets passed 13/40). -->
 <mujoco model="push_button">
   <include file="arm.xml"/>
   <asset>

@@ -1,5 +1,6 @@
 # d3p::sim: task and expert tests (GoogleTest) and the Python judge of `d3p sim demos` output.
-d3p_test(sim SOURCES task_test.cc expert_test.cc eval_test.cc metaworld_test.cc DEPS d3p::sim)
+d3p_test(sim SOURCES task_test.cc expert_test.cc eval_test.cc metaworld_test.cc
+         builtin_success_test.cc DEPS d3p::sim)
 add_test(NAME sim_demos_judge
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demos_judge.sh $<TARGET_FILE:d3p> ${CMAKE_BINARY_DIR})
 set_tests_properties(sim_demos_judge PROPERTIES LABELS "sim;judge")
