@@ -2,8 +2,9 @@
 # Issue 15, CI size: a tiny D3P policy trained for a few minutes on scripted open_drawer demos
 # beats the do-nothing controller closed loop on unseen scenes: its tool comes within 15% of the
 # hold baseline's distance of the handle (measured: 2.6-2.8 cm against 44.2 cm; an untrained,
-# flailing policy comes to 11.8 cm), and it succeeds no less often. Success alone proves nothing
-# here: the flailing policy knocks the drawer open in 20/20 scenes (docs/closed_loop.md).
+# flailing policy comes to 11.8 cm), and it succeeds no less often. Under the success rule before
+# issue 30 success alone proved nothing here: the flailing policy knocked the drawer open in 20/20
+# scenes (docs/closed_loop.md); the drawer now has to be pulled by its grasped handle (docs/sim.md).
 # Usage: closed_loop_test.sh D3P WORK_DIR
 set -euo pipefail
 d3p=$1 work=$2
