@@ -1,60 +1,29 @@
 // The map file of `d3p ingest --map` and `d3p record --map` (schemas/ingest_map.md): a strict
 // YAML mapping (known keys, each once) read into IngestOptions; command-line flags win.
-#include <yaml-cpp/yaml.h>
-
-#include <algorithm>
+#include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "base/base.h"
+#include "base/yaml.h"
 #include "ingest/ingest.h"
 
 namespace d3p::ingest {
-namespace {
-
-// yaml-cpp keeps every entry of a mapping, duplicates included, and `m["key"]` answers the first:
-// a key written twice (two `joints:` lines) would silently resolve to one of them. Refuses any
-// mapping, nested ones included, that names a key twice.
-void RefuseDuplicateKeys(const YAML::Node& n, const std::string& path, const std::string& where) {
-  if (n.IsSequence()) {
-    for (size_t i = 0; i < n.size(); ++i) RefuseDuplicateKeys(n[i], path, where);
-    return;
-  }
-  if (!n.IsMap()) return;
-  std::vector<std::string> seen;
-  for (const auto& kv : n) {
-    std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "(a non-scalar key)";
-    if (std::find(seen.begin(), seen.end(), k) != seen.end())
-      throw std::invalid_argument(
-          path + ": key '" + where + k + "' is given twice" +
-          (kv.first.Mark().line >= 0
-               ? " (again on line " + std::to_string(kv.first.Mark().line + 1) + ")"
-               : ""));
-    seen.push_back(k);
-    RefuseDuplicateKeys(kv.second, path, where + k + ".");
-  }
-}
-
-}  // namespace
-
 void ApplyMapFile(const std::string& path, const std::function<bool(const char*)>& given,
                   IngestOptions* in, std::string* action, std::string* stamps) {
-  YAML::Node m;
-  try {
-    m = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(path + ": " + e.what());
-  }
+  const YAML::Node m = base::LoadYaml(base::ReadFile(path), path);
   if (!m.IsMap()) throw std::invalid_argument(path + ": the map file must be a YAML mapping");
-  RefuseDuplicateKeys(m, path, "");
-  static const char* kKeys[] = {"cameras",   "joints", "joint_names",  "gripper_joints",
-                                "gripper",   "action", "action_topic", "rate",
-                                "tolerance", "stamps", "image_size",   "crop"};
-  for (const auto& kv : m) {
-    std::string k = kv.first.as<std::string>();
-    if (std::find(std::begin(kKeys), std::end(kKeys), k) == std::end(kKeys))
-      throw std::invalid_argument(path + ": unknown key '" + k + "'");
-  }
+  if (const std::optional<base::YamlKey> twice = base::FindDuplicateKey(m))
+    throw std::invalid_argument(
+        path + ": key '" + twice->path + "' is given twice" +
+        (twice->line > 0 ? " (again on line " + std::to_string(twice->line) + ")" : ""));
+  static const std::set<std::string> kKeys = {
+      "cameras",      "joints", "joint_names", "gripper_joints", "gripper",    "action",
+      "action_topic", "rate",   "tolerance",   "stamps",         "image_size", "crop"};
+  if (const std::optional<std::string> k = base::FindUnknownKey(m, kKeys))
+    throw std::invalid_argument(path + ": unknown key '" + *k + "'");
   try {
     Mapping& mp = in->mapping;
     if (m["cameras"] && !given("--camera")) {

@@ -11,11 +11,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "base/base.h"
+#include "base/yaml.h"
 #include "study/internal.h"
 #include "study/study.h"
 
@@ -29,33 +31,22 @@ struct Ctx {
   }
 };
 
-std::string Text(const YAML::Node& n) {
-  YAML::Emitter e;
-  e << YAML::Flow << n;
-  return e.c_str();
-}
+std::string Text(const YAML::Node& n) { return base::YamlText(n); }
 
 void RequireMap(const Ctx& x, const YAML::Node& n, const std::string& key,
                 const std::set<std::string>& known) {
   if (!n.IsMap()) x.Fail(key, "expected a map, got '" + Text(n) + "'");
-  for (const auto& kv : n) {
-    const std::string k = kv.first.as<std::string>();
-    if (!known.count(k)) {
-      std::string list;
-      for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
-      x.Fail(key.empty() ? k : key + "." + k, "unknown key (known: " + list + ")");
-    }
+  if (const std::optional<std::string> k = base::FindUnknownKey(n, known)) {
+    std::string list;
+    for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
+    x.Fail(key.empty() ? *k : key + "." + *k, "unknown key (known: " + list + ")");
   }
 }
 
 template <typename T>
 T Get(const Ctx& x, const YAML::Node& n, const std::string& key, const char* want) {
-  if (!n.IsScalar()) x.Fail(key, std::string("expected ") + want + ", got '" + Text(n) + "'");
-  try {
-    return n.as<T>();
-  } catch (const YAML::Exception&) {
-    x.Fail(key, std::string("expected ") + want + ", got '" + n.Scalar() + "'");
-  }
+  if (std::optional<T> v = base::YamlScalar<T>(n)) return *v;
+  x.Fail(key, std::string("expected ") + want + ", got '" + Text(n) + "'");
 }
 
 int GetInt(const Ctx& x, const YAML::Node& n, const std::string& key, int lo, int hi) {
@@ -97,24 +88,6 @@ std::vector<SetKey> ParseSets(const Ctx& x, const YAML::Node& n, const std::stri
 
 void ApplySets(const std::vector<SetKey>& sets, const std::string& origin, train::TrainConfig* c) {
   for (const auto& [k, v] : sets) train::ApplyYaml(k + ": " + v, origin, c);
-}
-
-// Refuses a key given twice in any map of the file (yaml-cpp keeps both and `node[key]` sees
-// only the first, while iterating sees both: `steps: 2` then `steps: 100000000` would train
-// the second).
-void RejectDuplicateKeys(const Ctx& x, const YAML::Node& n, const std::string& key) {
-  if (n.IsMap()) {
-    std::set<std::string> seen;
-    for (const auto& kv : n) {
-      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : Text(kv.first);
-      const std::string at = key.empty() ? k : key + "." + k;
-      if (!seen.insert(k).second) x.Fail(at, "given twice (each key may appear once)");
-      RejectDuplicateKeys(x, kv.second, at);
-    }
-  } else if (n.IsSequence()) {
-    for (size_t i = 0; i < n.size(); ++i)
-      RejectDuplicateKeys(x, n[i], key + "[" + std::to_string(i) + "]");
-  }
 }
 
 // `value` checked by an enum's Parse...() (the names exist once, in the enum's table);
@@ -309,15 +282,12 @@ System ParseSystem(const Ctx& x, const Spec& s, const YAML::Node& n, const std::
 
 Spec ParseSpec(const std::string& text, const std::string& origin) {
   const Ctx x{origin};
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(origin + ": not valid YAML: " + e.msg + " (line " +
-                                std::to_string(e.mark.line + 1) + ")");
-  }
+  const YAML::Node root = base::LoadYaml(text, origin);
   if (!root.IsMap()) throw std::invalid_argument(origin + ": expected a map of study keys");
-  RejectDuplicateKeys(x, root, "");
+  // A key given twice: yaml-cpp keeps both, `node[key]` sees only the first while iterating
+  // sees both (`steps: 2` then `steps: 100000000` would train the second).
+  if (const std::optional<base::YamlKey> twice = base::FindDuplicateKey(root))
+    x.Fail(twice->path, "given twice (each key may appear once)");
   RequireMap(x, root, "",
              {"name", "systems", "tasks", "train_seeds", "demos", "demo_seed", "demo_noise",
               "image_size", "train", "eval"});

@@ -1,19 +1,18 @@
 // TrainConfig <-> YAML: a table of every key, strict parsing, presets, validation.
 #include "train/config.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
-#include <set>
+#include <optional>
 #include <stdexcept>
 #include <tuple>
 
 #include "base/base.h"
+#include "base/yaml.h"
 
 namespace d3p::train {
 namespace internal {
@@ -39,24 +38,14 @@ std::string NameOf(augment::ShareMode v) { return augment::ShareModeName(v); }
 
 [[noreturn]] void Bad(const std::string& where, const std::string& key, const YAML::Node& v,
                       const std::string& want) {
-  std::string text;
-  try {
-    text = v.IsScalar() ? v.Scalar() : YAML::Dump(v);
-  } catch (...) {
-    text = "?";
-  }
-  throw std::invalid_argument(where + ": key '" + key + "': expected " + want + ", got '" + text +
-                              "'");
+  throw std::invalid_argument(where + ": key '" + key + "': expected " + want + ", got '" +
+                              base::YamlText(v) + "'");
 }
 
 template <typename T>
 T As(const YAML::Node& v, const std::string& where, const std::string& key, const char* want) {
-  if (!v.IsScalar()) Bad(where, key, v, want);
-  try {
-    return v.as<T>();
-  } catch (const YAML::Exception&) {
-    Bad(where, key, v, want);
-  }
+  if (std::optional<T> x = base::YamlScalar<T>(v)) return *x;
+  Bad(where, key, v, want);
 }
 
 template <typename T, typename M>
@@ -316,24 +305,15 @@ std::vector<std::string> PresetNames() {
 }
 
 void ApplyYaml(const std::string& text, const std::string& origin, TrainConfig* config) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(origin + ": not valid YAML: " + e.what());
-  }
+  const YAML::Node root = base::LoadYaml(text, origin);
   if (root.IsNull()) return;
   if (!root.IsMap()) throw std::invalid_argument(origin + ": expected a mapping of config keys");
-  // yaml-cpp keeps both entries of a key given twice (and root[key] finds the first): refuse.
-  std::set<std::string> seen;
-  for (const auto& kv : root) {
+  for (const auto& kv : root)
     if (!kv.first.IsScalar())
       throw std::invalid_argument(origin + ": a config key must be a name, got '" +
-                                  YAML::Dump(kv.first) + "'");
-    const std::string key = kv.first.Scalar();
-    if (!seen.insert(key).second)
-      throw std::invalid_argument(origin + ": key '" + key + "' is given twice");
-  }
+                                  base::YamlText(kv.first) + "'");
+  if (const std::optional<base::YamlKey> twice = base::FindDuplicateKey(root))
+    throw std::invalid_argument(origin + ": key '" + twice->path + "' is given twice");
   if (root["preset"]) {
     const std::string name = internal::As<std::string>(root["preset"], origin, "preset", "a name");
     if (preset_depth >= kMaxPresetDepth)

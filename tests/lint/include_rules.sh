@@ -10,7 +10,7 @@ cd "$1" || exit 1
 fail=0
 modules="base dataset interop ingest record augment model train export sim view study"
 # The declared public headers, module by module (docs/architecture.md).
-public="base/base.h dataset/dataset.h dataset/info.h dataset/writer.h dataset/reader.h \
+public="base/base.h base/yaml.h dataset/dataset.h dataset/info.h dataset/writer.h dataset/reader.h \
 dataset/validate.h dataset/lint.h dataset/synthetic.h dataset/hdf5.h interop/interop.h \
 interop/foreign.h interop/codec.h interop/image.h ingest/ingest.h ingest/recording.h \
 record/record.h augment/augment.h model/config.h model/model.h model/networks.h model/losses.h \
