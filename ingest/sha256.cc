@@ -86,7 +86,7 @@ class Sha256 {
       Blocks(block_, 1);
       fill_ = 0;
     }
-    Blocks(p, n / 64);  // whole blocks straight from the input
+    if (n >= 64) Blocks(p, n / 64);  // whole blocks straight from the input
     p += n / 64 * 64;
     n %= 64;
     std::memcpy(block_, p, n);
