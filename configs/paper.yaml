@@ -4,7 +4,8 @@
 # ConditionalUnet1D 512/1024/2048, DDPM 30 steps.
 # Paper intent: K and V are trained, lambda (||K||^2 + ||V||^2) regularises them, the switch
 # I_S ~ Bernoulli(0.6) is drawn per sample.
-cameras: [front, wrist]
+# cameras: not named, so a run trains on its dataset's cameras in the dataset's order (it writes them
+# into its config.yaml); name them (cameras: [a, b]) to pick or reorder views.
 image_size: 128
 resnet_width: 64
 gn_group_channels: 16

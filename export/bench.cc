@@ -28,6 +28,7 @@ std::vector<BenchInferRow> BenchInfer(const BenchInferOptions& o) {
         train::ApplyYaml("preset: " + part, "bench infer", &c);
       from = plus + 1;
     }
+    c.cameras = train::CamerasWithoutData(c);
     const bool student = !c.student_down_dims.empty();
     if (student) {  // as `d3p export` writes a distilled run: the student is the UNet
       c.down_dims = c.student_down_dims;

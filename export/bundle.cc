@@ -141,6 +141,15 @@ std::string ReadTopFields(const nlohmann::json& j, const std::string& where, Bun
     }
   }
   if (j.contains("sampling_steps")) b->sampling_steps = Field<int>(j, "sampling_steps", where);
+  if (j.contains("action")) {  // absent (older bundles): joint_position, gripper last
+    const auto a = Field<nlohmann::json>(j, "action", where);
+    b->action_kind = Field<std::string>(a, "kind", where + " action");
+    b->action_names = Field<std::vector<std::string>>(a, "names", where + " action");
+    b->gripper_dims = Field<std::vector<int>>(a, "gripper_dims", where + " action");
+    b->action_recorded = true;
+  } else if (b->action_dim > 0) {
+    b->gripper_dims = {b->action_dim - 1};
+  }
   return system;
 }
 
@@ -215,6 +224,14 @@ void CheckBundleValues(const BundleInfo& b, const std::string& where) {
   };
   ranges("qpos.range", b.qpos_range);
   ranges("action.range", b.action_range);
+  if (b.action_kind.empty()) throw std::runtime_error(where + ": action.kind is empty");
+  if (!b.action_names.empty() && static_cast<int>(b.action_names.size()) != b.action_dim)
+    throw std::runtime_error(where + ": action.names has " + std::to_string(b.action_names.size()) +
+                             " names, expected " + std::to_string(b.action_dim));
+  for (int d : b.gripper_dims)
+    if (d < 0 || d >= b.action_dim)
+      throw std::runtime_error(where + ": action.gripper_dims holds " + std::to_string(d) +
+                               ", outside 0.." + std::to_string(b.action_dim - 1));
 }
 
 }  // namespace
@@ -384,7 +401,8 @@ void StudentAsBundle(LoadedRun* run) {
 
 namespace {
 
-// h and fps from the dataset the run was trained on (when it is there and is the same data).
+// h, fps and the action layout from the dataset the run was trained on (when it is there and
+// is the same data).
 void DatasetFacts(const ExportOptions& o, const internal::LoadedRun& run, BundleInfo* b,
                   std::string* source) {
   std::string path = o.dataset.empty() ? run.config.data : o.dataset;
@@ -393,6 +411,7 @@ void DatasetFacts(const ExportOptions& o, const internal::LoadedRun& run, Bundle
     if (explicit_data) throw std::invalid_argument("--dataset " + path + ": no such file");
     b->horizon = o.horizon > 0 ? o.horizon : 4;
     *source = o.horizon > 0 ? "--horizon" : "default (4): training dataset " + path + " not found";
+    b->gripper_dims = {b->action_dim - 1};  // no action entry: read back as an older bundle's
     return;
   }
   const dataset::DatasetInfo info = dataset::ReadInfo(path);
@@ -411,6 +430,12 @@ void DatasetFacts(const ExportOptions& o, const internal::LoadedRun& run, Bundle
   b->data_image_size = std::max(0, b->data_image_size);
   b->horizon = o.horizon > 0 ? o.horizon : info.horizon;
   *source = o.horizon > 0 ? "--horizon" : "dataset " + path;
+  ActionLayout a =
+      DescribeActions(info.action_kind, info.joint_names, info.provenance_json, b->action_dim);
+  b->action_kind = a.kind;
+  b->action_names = std::move(a.names);
+  b->gripper_dims = std::move(a.gripper_dims);
+  b->action_recorded = true;
 }
 
 // Refuses an output that is (or holds) the run, or that exists and is not a bundle: the
@@ -483,6 +508,9 @@ nlohmann::ordered_json BundleJson(const ExportOptions& o, const internal::Loaded
   }
   j["fps"] = b.fps;
   if (b.data_image_size > 0) j["data_image_size"] = b.data_image_size;
+  if (b.action_recorded)  // without the training dataset: none (read as joint_position)
+    j["action"] = {
+        {"kind", b.action_kind}, {"names", b.action_names}, {"gripper_dims", b.gripper_dims}};
   j["normalization"] = {{"rule", "x_n = (x - center) / range"},
                         {"qpos", {{"center", b.qpos_center}, {"range", b.qpos_range}}},
                         {"action", {{"center", b.action_center}, {"range", b.action_range}}}};

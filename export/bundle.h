@@ -48,6 +48,17 @@ struct BundleInfo {
   // (0 = unknown or mixed): a simulator renders at this size so that test images go through the
   // same resize to image_size as training images did (bundle.json "data_image_size", optional).
   int data_image_size = 0;
+  // What an action row means (bundle.json "action", from the training dataset at export): its
+  // action_kind ("joint_position": absolute targets of the qpos joints, as the built-in tasks
+  // and ALOHA; "ee_delta": an end-effector displacement, as Meta-World; an ingested source's
+  // own, e.g. "robomimic:OSC_POSE"), the names of the Da dims (empty = unknown) and the dims
+  // that drive a gripper. A bundle without the entry (older d3p, or exported without its
+  // training dataset) reads as joint_position with the gripper in the last dim, the assumption
+  // of those builds, and action_recorded false.
+  std::string action_kind = "joint_position";
+  bool action_recorded = false;
+  std::vector<std::string> action_names;           // [Da] or empty
+  std::vector<int> gripper_dims;                   // ascending, each in [0, Da)
   std::vector<float> qpos_center, qpos_range;      // [Dq]  q_n = (q - center) / range
   std::vector<float> action_center, action_range;  // [Da]  a = a_n * range + center
   std::string config_yaml;                         // the full training config (train::ConfigToYaml)
@@ -59,6 +70,23 @@ struct BundleInfo {
   std::string config_file = "config.yaml";           // config, inside the bundle folder
   std::vector<std::string> onnx;  // ONNX files in the bundle (empty without --onnx)
 };
+
+// The action layout of a dataset with Da-dim actions: *kind = info.action_kind ("" =
+// joint_position); *names = the joint names when the actions are joint positions of those
+// joints, else the writer's provenance options.action_names (`d3p sim demos` of the peer
+// tasks), else empty; *gripper = the dims whose name holds "gripper", "finger" or "grab"
+// (without names: the last dim of joint_position actions, none otherwise).
+struct ActionLayout {
+  std::string kind;
+  std::vector<std::string> names;
+  std::vector<int> gripper_dims;
+};
+ActionLayout DescribeActions(const std::string& action_kind,
+                             const std::vector<std::string>& joint_names,
+                             const std::string& provenance_json, int action_dim);
+// "joint_position (recorded)" style label of a bundle's actions for reports: the kind, and
+// "(not recorded: read as joint_position)" for a bundle without the entry.
+std::string ActionKindLabel(const BundleInfo& info);
 
 // Reads and checks BUNDLE/bundle.json. Throws std::runtime_error "BUNDLE/bundle.json: ..."
 // for a missing or malformed file, another format, a newer format version, inconsistent

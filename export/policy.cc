@@ -223,18 +223,17 @@ QueryDraws Draws(Policy::Impl& p, int nb) {
 }
 
 // r->actions from r->unsmoothed: smoothed from the previous plan's last row (the first plan
-// of an episode from the current proprio), then remembered as the next plan's anchor.
+// of an episode from internal::StartOfFirstPlan), then remembered as the next plan's anchor.
 void SmoothActions(Policy::Impl& p, const Observation& obs, ActResult* r) {
   const BundleInfo& info = p.b.info;
   const int l = info.chunk, da = info.action_dim;
   if (p.window > 1) {
     std::vector<float> anchor;
     std::vector<int> skip;
-    if (p.first) {  // the current proprio (actions are joint positions), gripper unsmoothed
-      anchor = info.qpos_dim == da
-                   ? obs.qpos
-                   : std::vector<float>(r->unsmoothed.begin(), r->unsmoothed.begin() + da);
-      skip = {da - 1};
+    if (p.first) {  // the proprio for joint-position actions; gripper dims unsmoothed
+      internal::FirstPlanStart start = internal::StartOfFirstPlan(info, obs.qpos, r->unsmoothed);
+      anchor = std::move(start.anchor);
+      skip = std::move(start.skip);
     } else {
       anchor = p.last_row;
     }

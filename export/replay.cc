@@ -11,6 +11,7 @@
 
 #include "base/base.h"
 #include "dataset/dataset.h"
+#include "export/bundle.h"
 #include "export/runtime_math.h"
 
 namespace d3p::export_ {
@@ -117,14 +118,16 @@ void Plot(const ReplayResult& r, const std::vector<std::string>& names, const st
   base::WritePng(path, base::RenderPlot(panels, layout));
 }
 
-// Names of the action dimensions: the dataset's joint names when actions are joint positions
-// of those joints, else "action D".
-std::vector<std::string> ActionNames(const dataset::DatasetInfo& info, int da) {
-  std::vector<std::string> names;
-  const bool joints =
-      info.action_kind == "joint_position" && static_cast<int>(info.joint_names.size()) == da;
-  for (int d = 0; d < da; ++d)
-    names.push_back(joints ? info.joint_names[d] : "action " + std::to_string(d));
+// Names of the action dimensions: the bundle's, else the dataset's (DescribeActions), else
+// "action D".
+std::vector<std::string> ActionNames(const BundleInfo& bi, const dataset::DatasetInfo& info,
+                                     int da) {
+  if (static_cast<int>(bi.action_names.size()) == da) return bi.action_names;
+  std::vector<std::string> names =
+      DescribeActions(info.action_kind, info.joint_names, info.provenance_json, da).names;
+  if (static_cast<int>(names.size()) == da) return names;
+  names.clear();
+  for (int d = 0; d < da; ++d) names.push_back("action " + std::to_string(d));
   return names;
 }
 
@@ -144,6 +147,10 @@ ReplayResult Replay(const ReplayOptions& o) {
                                 "/" + std::to_string(info.action_dim) +
                                 " differ from the bundle's " + std::to_string(bi.qpos_dim) + "/" +
                                 std::to_string(bi.action_dim));
+  const std::string kind = info.action_kind.empty() ? "joint_position" : info.action_kind;
+  if (bi.action_recorded && kind != bi.action_kind)
+    throw std::invalid_argument(o.data + ": actions are " + kind + ", the bundle's are " +
+                                bi.action_kind);
   std::vector<int> cam_index;
   for (const auto& name : bi.cameras) {
     int found = -1;
@@ -162,6 +169,8 @@ ReplayResult Replay(const ReplayOptions& o) {
   r.episode = o.episode;
   r.frames = ep.length;
   r.action_dim = da;
+  r.action_kind = ActionKindLabel(bi);
+  r.action_names = ActionNames(bi, info, da);
   r.horizon = h;
   r.predicted.assign(size_t(ep.length) * da, 0.f);
   r.recorded.assign(reader.action().begin() + ep.start * da,
@@ -204,7 +213,7 @@ ReplayResult Replay(const ReplayOptions& o) {
     r.mae[d] /= double(std::max<int64_t>(1, ep.length));
   }
   r.median = internal::MedianTimings(times);
-  if (!o.plot.empty()) Plot(r, ActionNames(info, da), o.plot);
+  if (!o.plot.empty()) Plot(r, r.action_names, o.plot);
   return r;
 }
 

@@ -27,6 +27,8 @@ struct ReplayResult {
   int64_t episode = 0;
   int64_t frames = 0;                      // T
   int action_dim = 0;                      // Da
+  std::string action_kind;                 // the bundle's (ActionKindLabel)
+  std::vector<std::string> action_names;   // [Da] the bundle's, else the dataset's, else "action D"
   int horizon = 0;                         // h used
   std::vector<float> predicted;            // [T, Da] executed actions
   std::vector<float> recorded;             // [T, Da] the episode's actions
@@ -39,7 +41,7 @@ struct ReplayResult {
   ActTimings median;                       // median over the queries
 };
 // Throws std::invalid_argument for a bad episode id or a dataset without the bundle's
-// cameras or dims (naming them), std::runtime_error for unreadable files.
+// cameras, dims or action kind (naming them), std::runtime_error for unreadable files.
 ReplayResult Replay(const ReplayOptions& options);
 
 }  // namespace d3p::export_

@@ -15,6 +15,7 @@
 
 namespace d3p::export_ {
 struct ActTimings;  // export/export.h
+struct BundleInfo;  // export/bundle.h
 }  // namespace d3p::export_
 
 namespace d3p::export_::internal {
@@ -86,6 +87,17 @@ std::vector<float> SavitzkyGolay(const std::vector<float>& x, int n, int dim, in
 std::vector<float> SmoothPlan(const std::vector<float>& plan, int chunk, int dim,
                               const std::vector<float>& previous_row, int window, int order,
                               const std::vector<int>& skip_dims);
+
+// Where an episode's first plan is smoothed from (export/actions.cc): the current proprio
+// `qpos` when the bundle's actions are joint positions of those joints (action_kind
+// joint_position, Dq = Da), else the plan's own first row (an end-effector delta has no
+// proprio to start from); the gripper dims are left unsmoothed.
+struct FirstPlanStart {
+  std::vector<float> anchor;  // [Da]
+  std::vector<int> skip;      // SmoothPlan's skip_dims
+};
+FirstPlanStart StartOfFirstPlan(const BundleInfo& info, const std::vector<float>& qpos,
+                                const std::vector<float>& plan);
 
 // One tensor of a safetensors file.
 struct Tensor {

@@ -52,8 +52,10 @@ Prediction ParsePrediction(const std::string& name);
 // name (train::TrainConfig extends this with data, optimisation and run keys; docs/train.md).
 struct ModelConfig {
   // --- input ---
-  std::vector<std::string> cameras = {"front", "wrist"};  // views, in this order (V = size)
-  int image_size = 128;                                   // model input side S, px
+  // Views, in this order (V = size). Empty in a train config (no 'cameras' key, or []): the
+  // training dataset's cameras in its order, resolved when training starts (train::Train).
+  std::vector<std::string> cameras;
+  int image_size = 128;  // model input side S, px
   // --- networks ---
   int resnet_width = 64;       // channels of ResNet-18 layer1 (64 = torchvision)
   int gn_group_channels = 16;  // GroupNorm groups = channels / this (>= 1)

@@ -340,6 +340,9 @@ torch::Tensor PolicyImpl::Denoise(const torch::Tensor& x, const torch::Tensor& k
 }
 
 Policy BuildPolicy(const ModelConfig& c, int dq, int da, uint64_t seed) {
+  if (c.cameras.empty())
+    throw std::invalid_argument(
+        "config key 'cameras': no views to build the model for (training takes its dataset's)");
   torch::manual_seed(seed);
   return Policy(c, dq, da);
 }

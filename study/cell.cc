@@ -151,7 +151,7 @@ Evaluation EvaluateCell(const Spec& spec, const Cell& cell, const std::string& b
                          : binfo.sampling_steps > 0 ? binfo.sampling_steps
                                                     : binfo.diffusion_steps}};
   for (sim::InitMode init : spec.inits) {
-    PolicyController controller(bundle, po, sim::DescribeTask(cell.task).cameras);
+    PolicyController controller(bundle, po, sim::DescribeTask(cell.task));
     sim::EvalOptions eo;
     eo.task = cell.task;
     eo.episodes = spec.episodes;

@@ -1,14 +1,26 @@
 // The exported policy as a sim::Controller (`d3p sim eval`, the study's cells).
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
 
 #include "study/study.h"
 
 namespace d3p::study {
 
 PolicyController::PolicyController(const std::string& bundle, const export_::PolicyOptions& options,
-                                   std::vector<std::string> cameras)
-    : policy_(bundle, options), cameras_(std::move(cameras)) {}
+                                   const sim::TaskSpec& task)
+    : policy_(bundle, options), cameras_(task.cameras) {
+  const export_::BundleInfo& b = policy_.info();
+  if (b.qpos_dim != task.qpos_dim || b.action_dim != task.action_dim)
+    throw std::invalid_argument(bundle + ": qpos/action dims " + std::to_string(b.qpos_dim) + "/" +
+                                std::to_string(b.action_dim) + " differ from task " + task.name +
+                                "'s " + std::to_string(task.qpos_dim) + "/" +
+                                std::to_string(task.action_dim));
+  if (b.action_recorded && b.action_kind != task.action_kind)
+    throw std::invalid_argument(bundle + ": actions are " + b.action_kind + ", task " + task.name +
+                                " takes " + task.action_kind);
+}
 
 void PolicyController::Reset() { policy_.Reset(); }
 

@@ -388,6 +388,9 @@ train::TrainConfig CellConfig(const Spec& s, const Cell& cell, const std::string
     ApplySets(s.train, s.path + ": train", &c);
   }
   ApplySets(sys.set, s.path + ": system " + sys.name + " set", &c);
+  // No cameras named: the task's, which its demos hold in this order (training would resolve the
+  // same from the dataset; named here, they are in the run's config text and so in its hash).
+  if (c.cameras.empty()) c.cameras = sim::DescribeTask(cell.task).cameras;
   c.image_size = s.image_size;
   c.data = data;
   c.out = out;

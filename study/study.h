@@ -217,8 +217,11 @@ double McNemarExact(int b, int c);
 // Throws as export_::Policy's constructor (an unreadable bundle).
 class PolicyController : public sim::Controller {
  public:
+  // `task`: the task it drives (its cameras name the observation's images). Throws
+  // std::invalid_argument naming the bundle when its qpos/action dims differ from the task's,
+  // or its recorded action kind does (a bundle without one, from an older d3p, is taken as is).
   PolicyController(const std::string& bundle, const export_::PolicyOptions& options,
-                   std::vector<std::string> cameras);
+                   const sim::TaskSpec& task);
   void Reset() override;
   const export_::BundleInfo& info() const { return policy_.info(); }
   void set_trace(bool on) { trace_ = on; }

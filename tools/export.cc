@@ -28,13 +28,21 @@ void AddExportCommand(CLI::App& app) {
     const export_::ExportResult r = export_::ExportBundle(*o);
     const export_::BundleInfo& b = r.info;
     if (*json) {
-      nlohmann::ordered_json j = {
-          {"bundle", b.path},           {"system", model::Name(b.system)},
-          {"cameras", b.cameras},       {"image_size", b.image_size},
-          {"qpos_dim", b.qpos_dim},     {"action_dim", b.action_dim},
-          {"horizon", b.horizon},       {"horizon_source", r.horizon_source},
-          {"chunk", b.chunk},           {"diffusion_steps", b.diffusion_steps},
-          {"parameters", b.parameters}, {"train_step", b.train_step}};
+      nlohmann::ordered_json j = {{"bundle", b.path},
+                                  {"system", model::Name(b.system)},
+                                  {"cameras", b.cameras},
+                                  {"image_size", b.image_size},
+                                  {"qpos_dim", b.qpos_dim},
+                                  {"action_dim", b.action_dim},
+                                  {"action_kind", export_::ActionKindLabel(b)},
+                                  {"action_names", b.action_names},
+                                  {"gripper_dims", b.gripper_dims},
+                                  {"horizon", b.horizon},
+                                  {"horizon_source", r.horizon_source},
+                                  {"chunk", b.chunk},
+                                  {"diffusion_steps", b.diffusion_steps},
+                                  {"parameters", b.parameters},
+                                  {"train_step", b.train_step}};
       for (const auto& [name, bytes] : r.files) j["files"][name] = bytes;
       std::cout << j.dump(2) << "\n";
       return;
@@ -43,7 +51,8 @@ void AddExportCommand(CLI::App& app) {
               << " values, step " << b.train_step << "; cameras";
     for (const auto& c : b.cameras) std::cout << " " << c;
     std::cout << " at " << b.image_size << " px; h " << b.horizon << " (" << r.horizon_source
-              << "), l " << b.chunk << ", K " << b.diffusion_steps << "\n";
+              << "), l " << b.chunk << ", K " << b.diffusion_steps << "; actions "
+              << export_::ActionKindLabel(b) << "\n";
     for (const auto& [name, bytes] : r.files)
       std::cout << "  " << name << "  " << HumanBytes(bytes) << "\n";
   });

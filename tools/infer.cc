@@ -39,6 +39,8 @@ void AddInferCommand(CLI::App& app) {
       nlohmann::ordered_json j = {{"episode", r.episode},
                                   {"frames", r.frames},
                                   {"action_dim", r.action_dim},
+                                  {"action_kind", r.action_kind},
+                                  {"action_names", r.action_names},
                                   {"horizon", r.horizon},
                                   {"queries", r.query_frames.size()},
                                   {"rmse", r.rmse},
@@ -69,9 +71,10 @@ void AddInferCommand(CLI::App& app) {
         static_cast<long long>(r.episode), static_cast<long long>(r.frames), r.query_frames.size(),
         r.horizon, static_cast<long long>(r.frames - from_fused),
         static_cast<long long>(from_fused));
-    std::printf("  joint   rmse        mae\n");
+    std::printf("  actions: %s\n  dim  %-16s  rmse        mae\n", r.action_kind.c_str(), "name");
     for (int d = 0; d < r.action_dim; ++d)
-      std::printf("  %5d   %-10.5g  %-10.5g\n", d, r.rmse[d], r.mae[d]);
+      std::printf("  %3d  %-16s  %-10.5g  %-10.5g\n", d, r.action_names[d].c_str(), r.rmse[d],
+                  r.mae[d]);
     double lv = 0, lf = 0;
     int nv = 0, nf = 0;
     for (const auto& q : r.losses)

@@ -118,7 +118,7 @@ void RunSimEval(EvalOpts* o) {
   sim::Controller* controller = &hold;
   if (o->baseline == "random") controller = &random;
   if (!o->bundle.empty()) {
-    policy = std::make_unique<study::PolicyController>(o->bundle, o->policy, spec.cameras);
+    policy = std::make_unique<study::PolicyController>(o->bundle, o->policy, spec);
     policy->set_trace(!o->eval.trace_dir.empty());
     controller = policy.get();
     if (o->eval.image_size == 0) {

@@ -56,8 +56,9 @@ struct StepTime {
 // seeded by seed + rank, gradients averaged over the group).
 std::vector<StepTime> TimeSteps(const TrainConfig& config, int dq, int da, int warmup, int steps,
                                 const ParallelOptions& parallel) {
-  ValidateConfig(config);
-  const TrainConfig& c = config;
+  TrainConfig c = config;
+  c.cameras = CamerasWithoutData(config);
+  ValidateConfig(c);
   TrainingState state(c, dq, da, parallel.launch.local_rank);
   state.Join(parallel);
   const int world = state.group->world(), b = c.batch_size, l = 16;

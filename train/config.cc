@@ -400,10 +400,9 @@ std::string ConfigToYaml(const TrainConfig& config) {
 namespace internal {
 namespace {
 
-// At least one camera, an image size the encoder can halve, every count, width and rate
-// positive and every weight >= 0.
+// An image size the encoder can halve, every count, width and rate positive and every weight
+// >= 0 (no cameras: the dataset's, ResolveCameras).
 void CheckSigns(const TrainConfig& c) {
-  if (c.cameras.empty()) throw std::invalid_argument("config key 'cameras': needs >= 1 camera");
   if (c.image_size < 32 || c.image_size % 32 != 0)
     throw std::invalid_argument("config key 'image_size': must be a multiple of 32 >= 32, got " +
                                 std::to_string(c.image_size));
@@ -498,7 +497,8 @@ void CheckModelShape(const TrainConfig& c) {
     throw std::invalid_argument("config key 'time_embed_dim': must be even");
   const int z = c.feature_dim * static_cast<int>(c.cameras.size());
   using model::Branches;
-  if (c.branches == Branches::kDual && c.visual_condition == model::VisualCondition::kFeatures &&
+  if (!c.cameras.empty() && c.branches == Branches::kDual &&  // no cameras: checked once resolved
+      c.visual_condition == model::VisualCondition::kFeatures &&
       c.fused_condition == model::FusedCondition::kAttention && c.fused_dim != z)
     throw std::invalid_argument(
         "config key 'fused_dim': with visual_condition 'features' both "

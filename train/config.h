@@ -90,8 +90,17 @@ std::string ConfigToYaml(const TrainConfig& config);
 // it. Throws std::runtime_error naming the file when it cannot be read.
 TrainConfig ReadRunConfig(const std::string& run);
 
+// The cameras a config trains on: its 'cameras', else (key absent or []) the cameras of its
+// dataset 'data' in the dataset's order. Throws as dataset::ReadInfo for an unreadable dataset;
+// leaves them empty when neither names any (no 'data').
+std::vector<std::string> ResolveCameras(const TrainConfig& config);
+// The views of a config where no data is read (parameter counts, benches): ResolveCameras when
+// 'data' is a file, else its cameras, else front and wrist (the built-in tasks'; a model's size
+// depends only on how many views it has).
+std::vector<std::string> CamerasWithoutData(const TrainConfig& config);
+
 // Parameter counts of the model a config builds, by part (no data needed). Builds the model on
-// CPU (dims from the config; qpos/action dims default to 8 when 0).
+// CPU (dims from the config; qpos/action dims default to 8 when 0; views CamerasWithoutData).
 model::ParameterCount CountParameters(const TrainConfig& config);
 
 }  // namespace d3p::train

@@ -74,7 +74,10 @@ DataSource OpenData(const TrainConfig& c) {
   if (c.data.empty()) throw std::invalid_argument("config key 'data': no dataset given (--data)");
   const dataset::DatasetInfo info = dataset::ReadInfo(c.data);
   DataSource src;
-  for (const auto& cam : c.cameras) {
+  std::vector<std::string> cameras = c.cameras;  // none named: the dataset's (ResolveCameras)
+  if (cameras.empty())
+    for (const auto& ci : info.cameras) cameras.push_back(ci.name);
+  for (const auto& cam : cameras) {
     int found = -1;
     for (size_t i = 0; i < info.cameras.size(); ++i)
       if (info.cameras[i].name == cam) found = int(i);
@@ -151,8 +154,8 @@ DataSource OpenData(const TrainConfig& c) {
   }
   src.qpos_norm = MakeNormalizer(info.qpos_stats, c.norm_guard);
   src.action_norm = MakeNormalizer(info.action_stats, c.norm_guard);
-  src.shape = {int(c.cameras.size()), c.image_size, info.qpos_dim,
-               info.action_dim,       info.chunk,   model::UsesHistory(c) ? c.lstm_frames - 1 : 0};
+  src.shape = {int(cameras.size()), c.image_size, info.qpos_dim,
+               info.action_dim,     info.chunk,   model::UsesHistory(c) ? c.lstm_frames - 1 : 0};
   src.fingerprint = dataset::Fingerprint(info);
   return src;
 }

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dataset/info.h"
 #include "train/loader.h"
 #include "train/state.h"
 #include "train/testing.h"
@@ -333,11 +334,12 @@ TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& 
 TrainResult Train(const TrainConfig& config, bool resume, const TrainCallbacks& cb,
                   const ParallelOptions& parallel) {
   using namespace internal;
-  ValidateConfig(config);
+  TrainConfig c = config;  // with the dataset's cameras when it names none
+  c.cameras = ResolveCameras(config);
+  ValidateConfig(c);
   CheckParallel(parallel);
   const int world = parallel.launch.world_size, rank = parallel.launch.rank;
   const bool lead = rank == 0;  // rank 0 writes OUT/ (log, config, checkpoints, curves)
-  const TrainConfig& c = config;
   (void)PickDevice(c, parallel.launch.local_rank);  // a missing CUDA fails before the data
   DataSource src = OpenData(c);
   const BatchShape& sh = src.shape;
@@ -402,18 +404,38 @@ TrainConfig ReadRunConfig(const std::string& run) {
   return c;
 }
 
+std::vector<std::string> ResolveCameras(const TrainConfig& config) {
+  if (!config.cameras.empty() || config.data.empty()) return config.cameras;
+  std::vector<std::string> names;
+  for (const dataset::CameraInfo& cam : dataset::ReadInfo(config.data).cameras)
+    names.push_back(cam.name);
+  return names;
+}
+
+std::vector<std::string> CamerasWithoutData(const TrainConfig& config) {
+  std::error_code ec;
+  std::vector<std::string> names =
+      std::filesystem::is_regular_file(config.data, ec) ? ResolveCameras(config) : config.cameras;
+  if (names.empty()) names = {"front", "wrist"};
+  return names;
+}
+
 model::ParameterCount CountParameters(const TrainConfig& config) {
-  ValidateConfig(config);
-  const int dq = config.qpos_dim > 0 ? config.qpos_dim : 8;
-  const int da = config.action_dim > 0 ? config.action_dim : 8;
-  model::Policy p = model::BuildPolicy(config, dq, da, config.seed);
+  TrainConfig c = config;
+  c.cameras = CamerasWithoutData(config);
+  ValidateConfig(c);
+  const int dq = c.qpos_dim > 0 ? c.qpos_dim : 8;
+  const int da = c.action_dim > 0 ? c.action_dim : 8;
+  model::Policy p = model::BuildPolicy(c, dq, da, c.seed);
   return model::CountParameters(*p);
 }
 
 std::vector<std::string> DumpInitialWeights(const TrainConfig& config, int dq, int da,
                                             const std::string& path) {
-  ValidateConfig(config);
-  model::Policy p = model::BuildPolicy(config, dq, da, config.seed);
+  TrainConfig c = config;
+  c.cameras = CamerasWithoutData(config);
+  ValidateConfig(c);
+  model::Policy p = model::BuildPolicy(c, dq, da, c.seed);
   auto named = model::NamedTensors(*p);
   model::WriteTensorFile(named, path);
   std::vector<std::string> names;

@@ -17,10 +17,13 @@ using json = nlohmann::ordered_json;
 
 struct LintAborted {};
 
-// The dimension names of a stream: the joint names when they fit, else "NAME D".
+// The dimension names of a stream: the joint names when they fit (for actions: only when they
+// are joint positions, not an end-effector delta or a controller's input), else "NAME D".
 std::vector<std::string> DimNames(const dataset::DatasetInfo& info, int dim, const char* what) {
   std::vector<std::string> names;
-  const bool joints = static_cast<int>(info.joint_names.size()) == dim;
+  const bool joint_actions = info.action_kind.empty() || info.action_kind == "joint_position";
+  const bool joints = static_cast<int>(info.joint_names.size()) == dim &&
+                      (std::string(what) != "action" || joint_actions);
   for (int d = 0; d < dim; ++d)
     names.push_back(joints ? info.joint_names[d] : std::string(what) + " " + std::to_string(d));
   return names;

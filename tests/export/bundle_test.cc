@@ -75,6 +75,45 @@ TEST(Bundle, DescribesTheRun) {
 
 // python3 + numpy parse the safetensors file on their own and report each tensor's shape and
 // float64 sum; those must match the run's EMA tensors.
+// Issue 30: the bundle records what its action rows mean, from the training dataset (the
+// synthetic data: joint positions of joint names ending in a gripper); an older bundle without
+// the entry reads as joint_position with the gripper last, marked as not recorded.
+TEST(Bundle, RecordsTheDatasetsActionKindAndReadsOlderBundlesAsJointPositions) {
+  const std::string fx = testing::Fixture();
+  const BundleInfo b = ReadBundleInfo(fx + "/bundle");
+  const dataset::DatasetInfo di = dataset::ReadInfo(fx + "/data.h5");
+  EXPECT_TRUE(b.action_recorded);
+  EXPECT_EQ(b.action_kind, di.action_kind);
+  EXPECT_EQ(b.action_names,
+            DescribeActions(di.action_kind, di.joint_names, di.provenance_json, 8).names);
+  EXPECT_EQ(b.gripper_dims,
+            DescribeActions(di.action_kind, di.joint_names, di.provenance_json, 8).gripper_dims);
+  EXPECT_EQ(ActionKindLabel(b), "joint_position");
+  const auto j = nlohmann::json::parse(Slurp(fx + "/bundle/bundle.json"));
+  ASSERT_TRUE(j.contains("action"));
+  EXPECT_EQ(j["action"]["kind"], "joint_position");
+  const std::string old = CopyBundle("old_action");
+  auto o = j;
+  o.erase("action");
+  std::ofstream(old + "/bundle.json", std::ios::trunc) << o.dump(2);
+  const BundleInfo ob = ReadBundleInfo(old);
+  EXPECT_FALSE(ob.action_recorded);
+  EXPECT_EQ(ob.action_kind, "joint_position");
+  EXPECT_EQ(ob.gripper_dims, std::vector<int>{7});
+  EXPECT_NE(ActionKindLabel(ob).find("not recorded"), std::string::npos);
+  Policy p(old);  // still loads and acts
+  auto bad = j;
+  bad["action"]["gripper_dims"] = {8};
+  std::ofstream(old + "/bundle.json", std::ios::trunc) << bad.dump(2);
+  EXPECT_NE(ErrorOf([&] { ReadBundleInfo(old); }).find("action.gripper_dims holds 8"),
+            std::string::npos);
+  bad = j;
+  bad["action"]["names"] = {"x"};
+  std::ofstream(old + "/bundle.json", std::ios::trunc) << bad.dump(2);
+  EXPECT_NE(ErrorOf([&] { ReadBundleInfo(old); }).find("action.names has 1 names, expected 8"),
+            std::string::npos);
+}
+
 TEST(Bundle, WeightsAreTheEmaWeightsForAnIndependentReader) {
   const std::string fx = testing::Fixture();
   const std::string out = RunCommand(

@@ -11,6 +11,8 @@
 #include <random>
 #include <sstream>
 
+#include "export/bundle.h"
+
 namespace d3p::export_::internal {
 namespace {
 
@@ -181,6 +183,72 @@ TEST(Safetensors, RoundTripsAndRejectsDamage) {
   Tensor bad{"x", "F32", {3}, std::vector<uint8_t>(8)};
   EXPECT_THROW(WriteSafetensors(path, {bad}, {}), std::invalid_argument);
   std::remove(path.c_str());
+}
+
+// Issue 30: the action layout from a dataset's facts, and where the first plan is smoothed
+// from: the proprio only for joint positions of the proprio's joints; the grippers (by name, not
+// "the last dim") are never smoothed into.
+TEST(Actions, GripperDimsComeFromTheNames) {
+  const std::vector<std::string> builtin = {"joint1", "joint2", "joint3", "joint4",
+                                            "joint5", "joint6", "joint7", "gripper_open"};
+  ActionLayout a = DescribeActions("joint_position", builtin, "", 8);
+  EXPECT_EQ(a.kind, "joint_position");
+  EXPECT_EQ(a.names, builtin);
+  EXPECT_EQ(a.gripper_dims, std::vector<int>{7});
+  std::vector<std::string> aloha;  // sim/aloha.cc's qpos (= action) names
+  for (const char* arm : {"left_", "right_"})
+    for (const char* j :
+         {"waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate", "gripper"})
+      aloha.push_back(std::string(arm) + j);
+  EXPECT_EQ(DescribeActions("joint_position", aloha, "", 14).gripper_dims,
+            (std::vector<int>{6, 13}));
+  // Meta-World: qpos names are the hand's, action names in the writer's provenance.
+  const std::string prov =
+      R"({"options": {"action_names": ["delta_x", "delta_y", "delta_z", "grab_effort"]}})";
+  a = DescribeActions("ee_delta", {"hand_x", "hand_y", "hand_z", "gripper_distance"}, prov, 4);
+  EXPECT_EQ(a.kind, "ee_delta");
+  EXPECT_EQ(a.names, (std::vector<std::string>{"delta_x", "delta_y", "delta_z", "grab_effort"}));
+  EXPECT_EQ(a.gripper_dims, std::vector<int>{3});
+  // No names: joint positions keep the schema's gripper-last; other kinds claim none.
+  EXPECT_EQ(DescribeActions("", {}, "", 8).gripper_dims, std::vector<int>{7});
+  EXPECT_EQ(DescribeActions("", {}, "", 8).kind, "joint_position");
+  EXPECT_TRUE(DescribeActions("robomimic:OSC_POSE", {}, "not json", 7).gripper_dims.empty());
+  EXPECT_TRUE(
+      DescribeActions("ee_delta", {}, R"({"options": {"action_names": ["a"]}})", 4).names.empty());
+}
+
+TEST(Actions, FirstPlanStartsFromTheProprioOnlyForJointPositions) {
+  BundleInfo b;
+  b.qpos_dim = b.action_dim = 4;
+  b.gripper_dims = {3};
+  const std::vector<float> qpos = {0.1f, 0.6f, 0.2f, 0.9f};
+  const std::vector<float> plan = {1, 2, 3, 4, 5, 6, 7, 8};  // 2 rows of 4
+  b.action_kind = "joint_position";
+  FirstPlanStart s = StartOfFirstPlan(b, qpos, plan);
+  EXPECT_EQ(s.anchor, qpos);
+  EXPECT_EQ(s.skip, std::vector<int>{3});
+  b.action_kind = "ee_delta";  // Meta-World: qpos (hand xyz + finger gap) is 4-d as well
+  s = StartOfFirstPlan(b, qpos, plan);
+  EXPECT_EQ(s.anchor, (std::vector<float>{1, 2, 3, 4}));
+  EXPECT_EQ(s.skip, std::vector<int>{3});
+  b.action_kind = "joint_position";
+  b.qpos_dim = 5;  // joint actions of another width than the proprio
+  EXPECT_EQ(StartOfFirstPlan(b, {0, 0, 0, 0, 0}, plan).anchor, (std::vector<float>{1, 2, 3, 4}));
+  BundleInfo aloha;
+  aloha.qpos_dim = aloha.action_dim = 14;
+  aloha.gripper_dims = {6, 13};
+  const std::vector<float> q14(14, 0.5f), plan14(28, 1.0f);
+  s = StartOfFirstPlan(aloha, q14, plan14);
+  EXPECT_EQ(s.anchor, q14);
+  EXPECT_EQ(s.skip, (std::vector<int>{6, 13}));
+  // Smoothed from that start, both grippers keep the plan's values (a step stays a step).
+  std::vector<float> p14(16 * 14, 0.f);
+  for (int i = 8; i < 16; ++i) p14[i * 14 + 6] = p14[i * 14 + 13] = 1.f;
+  const std::vector<float> y = SmoothPlan(p14, 16, 14, s.anchor, 5, 2, s.skip);
+  for (int i = 0; i < 16; ++i) {
+    EXPECT_EQ(y[i * 14 + 6], p14[i * 14 + 6]) << i;
+    EXPECT_EQ(y[i * 14 + 13], p14[i * 14 + 13]) << i;
+  }
 }
 
 }  // namespace

@@ -53,7 +53,11 @@ uint32_t Le(const std::string& s, size_t at, int n) {
 
 // The tiny preset's policy, its EMA copy and AdamW, saved to DIR/checkpoint.pt.
 struct Saved {
-  train::TrainConfig config = train::LoadPreset("tiny");
+  train::TrainConfig config = [] {
+    train::TrainConfig c = train::LoadPreset("tiny");
+    c.cameras = {"front", "wrist"};  // as the built-in tasks' data resolves them
+    return c;
+  }();
   Policy model = nullptr, ema = nullptr;
   std::unique_ptr<torch::optim::AdamW> optim;
   std::string path;

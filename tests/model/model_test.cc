@@ -9,8 +9,15 @@
 namespace d3p::model {
 namespace {
 
-using train::LoadPreset;
 using train::TrainConfig;
+
+// A preset with the views the built-in tasks' data gives it (a preset names no cameras: training
+// takes its dataset's).
+TrainConfig LoadPreset(const std::string& name) {
+  TrainConfig c = train::LoadPreset(name);
+  c.cameras = {"front", "wrist"};
+  return c;
+}
 
 int64_t Part(const ParameterCount& pc, const std::string& name) {
   for (const auto& [k, v] : pc.parts)

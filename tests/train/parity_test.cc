@@ -20,6 +20,7 @@ using namespace ::d3p::model;
 void Dump(const std::string& dir, const std::string& preset) {
   const size_t plus = preset.find('+');
   TrainConfig c = LoadPreset(preset.substr(0, plus));
+  c.cameras = {"front", "wrist"};  // the authors' two views (a preset names none)
   if (plus != std::string::npos) ApplyYaml("preset: " + preset.substr(plus + 1), "test", &c);
   Policy model = BuildPolicy(c, 8, 8, 5);
   Policy target{nullptr};  // a distillation: the EMA student, other weights than the student's

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "tests/train/test_util.h"
 #include "train/train.h"
@@ -146,6 +147,40 @@ TEST(Trainer, BadInputFailsBeforeTraining) {
   c.qpos_dim = 0;
   c.data = dir + "/missing.h5";
   EXPECT_THROW(Train(c, false), std::runtime_error);
+}
+
+// Issue 30: a config that names no cameras (the presets) trains on the dataset's, in its order,
+// and its config.yaml names them: the same text as a config that named them itself.
+TEST(Trainer, NoCamerasNamedTakesTheDatasetsInItsOrder) {
+  const std::string dir = testing::TempDir("cameras");
+  TrainConfig c = Small(testing::MakeData(dir, 1), dir + "/run");
+  ASSERT_TRUE(c.cameras.empty());  // the presets name none
+  EXPECT_EQ(ResolveCameras(c), (std::vector<std::string>{"front", "wrist"}));
+  c.steps = 1;
+  c.warmup_steps = 0;
+  Train(c, false);
+  TrainConfig named = c;
+  named.cameras = {"front", "wrist"};
+  std::ifstream f(c.out + "/config.yaml");
+  const std::string written((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(written, ConfigToYaml(named));
+  EXPECT_EQ(ReadRunConfig(c.out).cameras, named.cameras);
+  // Without data nothing is read: the counts use two views, as the built-in tasks have.
+  TrainConfig nodata = Small("", dir + "/x");
+  EXPECT_EQ(CamerasWithoutData(nodata), (std::vector<std::string>{"front", "wrist"}));
+  EXPECT_EQ(CountParameters(nodata).total, CountParameters(named).total);
+  // A named camera the dataset lacks: one line naming it and listing the dataset's.
+  c.cameras = {"corner2"};
+  c.out = dir + "/run2";
+  try {
+    Train(c, false);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("camera 'corner2'"), std::string::npos) << m;
+    EXPECT_NE(m.find("it has: front wrist"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
 }
 
 }  // namespace
