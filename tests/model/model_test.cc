@@ -247,7 +247,7 @@ TEST(Consistency, SolverGridAndBoundaryScalings) {
 }
 
 TEST(Consistency, LossIsTheWeightedSumAndTheTargetCarriesNoGradient) {
-  train::TrainConfig c = train::LoadPreset("tiny");
+  train::TrainConfig c = LoadPreset("tiny");
   train::ApplyYaml("preset: tiny_cm", "test", &c);
   Policy m = BuildPolicy(c, 8, 8, 3), target = BuildPolicy(c, 8, 8, 4);
   torch::manual_seed(1);

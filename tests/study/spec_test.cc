@@ -4,8 +4,10 @@
 #include <sys/stat.h>
 
 #include <filesystem>
+#include <map>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "study/study.h"
 
@@ -36,6 +38,29 @@ TEST(StudySpec, Parses) {
   ASSERT_EQ(s.systems.size(), 1u);
   ASSERT_EQ(s.train.size(), 1u);
   EXPECT_EQ(s.train[0].second, "2");
+}
+
+// Issue 30: a preset names no cameras, so each cell trains on its task's (its demos' cameras,
+// in their order): peer tasks need no per-task override, the built-ins keep front and wrist.
+TEST(StudySpec, CellsTrainOnTheirTasksCameras) {
+  std::string text = kStudy;
+  text.replace(text.find("tasks: [push_button]"), 20,
+               "tasks: [push_button, metaworld/button-press-topdown, aloha/transfer-cube]");
+  const Spec s = ParseSpec(text, "f.yaml");
+  const std::vector<Cell> cells = Cells(s);
+  ASSERT_EQ(cells.size(), 3u);
+  std::map<std::string, std::vector<std::string>> want = {
+      {"push_button", {"front", "wrist"}},
+      {"metaworld/button-press-topdown", {"corner2", "gripperPOV"}},
+      {"aloha/transfer-cube", {"top", "left_wrist", "right_wrist"}}};
+  for (const Cell& c : cells)
+    EXPECT_EQ(CellConfig(s, c, "d.h5", "out", "").cameras, want.at(c.task)) << c.task;
+  // A system that names its cameras keeps them.
+  text.replace(text.find("{name: d3p, preset: tiny}"), 25,
+               "{name: d3p, preset: tiny, set: {cameras: [wrist]}}");
+  const Spec named = ParseSpec(text, "f.yaml");
+  EXPECT_EQ(CellConfig(named, Cells(named)[0], "d.h5", "out", "").cameras,
+            std::vector<std::string>{"wrist"});
 }
 
 TEST(StudySpec, KeyGivenTwiceIsAnErrorNamingKeyAndFile) {
