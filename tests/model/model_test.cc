@@ -9,8 +9,15 @@
 namespace d3p::model {
 namespace {
 
-using train::LoadPreset;
 using train::TrainConfig;
+
+// A preset with the views the built-in tasks' data gives it (a preset names no cameras: training
+// takes its dataset's).
+TrainConfig LoadPreset(const std::string& name) {
+  TrainConfig c = train::LoadPreset(name);
+  c.cameras = {"front", "wrist"};
+  return c;
+}
 
 int64_t Part(const ParameterCount& pc, const std::string& name) {
   for (const auto& [k, v] : pc.parts)
@@ -240,7 +247,7 @@ TEST(Consistency, SolverGridAndBoundaryScalings) {
 }
 
 TEST(Consistency, LossIsTheWeightedSumAndTheTargetCarriesNoGradient) {
-  train::TrainConfig c = train::LoadPreset("tiny");
+  train::TrainConfig c = LoadPreset("tiny");
   train::ApplyYaml("preset: tiny_cm", "test", &c);
   Policy m = BuildPolicy(c, 8, 8, 3), target = BuildPolicy(c, 8, 8, 4);
   torch::manual_seed(1);
