@@ -1,8 +1,8 @@
 #include <png.h>
 
-#include <algorithm>
 #include <csetjmp>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -92,6 +92,18 @@ bool Run(png_structp png, png_infop info, PngMode mode, cv::Mat* out,
   return true;
 }
 
+// libpng's own allocations (row buffers, zlib state, chunk buffers; the pixels go to a cv::Mat)
+// are a few MiB for any image d3p accepts. A 290-byte PNG found by fuzz_png made libpng ask for
+// 2 GB inside png_read_info: anything past kMaxLibpngAlloc is refused, and libpng then fails
+// with "Out of Memory" through OnError, as for any other damaged file.
+constexpr size_t kMaxLibpngAlloc = size_t{64} << 20;
+
+png_voidp BoundedMalloc(png_structp, png_alloc_size_t n) {
+  return n > kMaxLibpngAlloc ? nullptr : std::malloc(n);
+}
+
+void BoundedFree(png_structp, png_voidp p) { std::free(p); }
+
 }  // namespace
 
 bool IsPng(const uint8_t* data, size_t size) {
@@ -101,7 +113,8 @@ bool IsPng(const uint8_t* data, size_t size) {
 cv::Mat DecodePng(const uint8_t* data, size_t size, PngMode mode, const std::string& where,
                   std::vector<std::string>* warnings) {
   Source src{data, size, 0, warnings};
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &src, OnError, OnWarning);
+  png_structp png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &src, OnError, OnWarning,
+                                             nullptr, BoundedMalloc, BoundedFree);
   if (!png) throw std::runtime_error(where + ": PNG: cannot create a libpng reader");
   png_infop info = png_create_info_struct(png);
   if (!info) {

@@ -41,7 +41,8 @@ rule "snappy" 'snappy' 'interop'
 
 # Public headers: only <std> and other public d3p headers; a third-party header only where the
 # header is that library's edge (model/model.h and the model headers it includes but
-# model/config.h: torch; dataset/hdf5.h: HDF5; interop/image.h: OpenCV core, for cv::Mat).
+# model/config.h: torch; dataset/hdf5.h: HDF5; interop/image.h: OpenCV core, for cv::Mat;
+# base/yaml.h: yaml-cpp, for YAML::Node).
 for h in $public; do
   [ -f "$h" ] || continue
   while IFS= read -r line; do
@@ -56,6 +57,7 @@ for h in $public; do
     [[ "$h" =~ ^model/ ]] && [ "$h" != model/config.h ] && [[ "$sys" =~ ^torch/ ]] && continue
     [ "$h" = dataset/hdf5.h ] && [ "$sys" = hdf5.h ] && continue
     [ "$h" = interop/image.h ] && [ "$sys" = opencv2/core.hpp ] && continue
+    [ "$h" = base/yaml.h ] && [ "$sys" = yaml-cpp/yaml.h ] && continue
     echo "$h includes <$sys>: a public header may include only the standard library"; fail=1
   done < <(grep -E '^\s*#\s*include' "$h")
 done
