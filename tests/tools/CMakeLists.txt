@@ -12,3 +12,6 @@ add_test(NAME golden_info
 set_tests_properties(golden_info PROPERTIES LABELS tools)
 add_executable(pattern_writer pattern_writer.cc)
 target_link_libraries(pattern_writer PRIVATE d3p::dataset)
+add_test(NAME startup_split COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/startup_test.sh
+         $<TARGET_FILE:d3p> ${CMAKE_BINARY_DIR})
+set_tests_properties(startup_split PROPERTIES LABELS tools)

@@ -73,14 +73,17 @@ expect_error "path.yaml: key 'preset': preset '../../configs/tiny': not a preset
 # occurrence of the source folder's path replaced by a same-length missing one) has them.
 elsewhere=$(mktemp -d /tmp/d3p_copy.XXXXXX)
 trap 'rm -rf "$work" "$elsewhere"' EXIT
-$py - "$d3p" "$elsewhere/d3p" "$src" "$2" <<'PY'
+# (d3p hands `train` to d3p-all beside it: the three executables travel together.)
+$py - "$(dirname "$d3p")" "$elsewhere" "$src" "$2" <<'PY'
 import os, sys
-data = open(sys.argv[1], 'rb').read()
-for s in {sys.argv[3], sys.argv[4].rstrip('/')}:
-    b = s.encode()
-    data = data.replace(b, b'/' + b'z' * (len(b) - 1))
-open(sys.argv[2], 'wb').write(data)
-os.chmod(sys.argv[2], 0o755)
+for name in ("d3p", "d3p-io", "d3p-all"):
+    data = open(os.path.join(sys.argv[1], name), 'rb').read()
+    for s in {sys.argv[3], sys.argv[4].rstrip('/')}:
+        b = s.encode()
+        data = data.replace(b, b'/' + b'z' * (len(b) - 1))
+    out = os.path.join(sys.argv[2], name)
+    open(out, 'wb').write(data)
+    os.chmod(out, 0o755)
 PY
 [ -d "/$(printf 'z%.0s' $(seq 2 ${#src}))" ] && bad "the replacement path exists"
 if (cd / && "$elsewhere/d3p" train --count-params --preset tiny > "$work/copy.txt" 2>&1) &&
@@ -92,10 +95,10 @@ fi
 (cd / && "$elsewhere/d3p" train --help) | grep -q "tiny_dp_star" &&
   ok "its --help lists the presets" || bad "copied binary's --help lists no presets"
 # The same with the source tree really out of reach (a private mount namespace), where allowed.
-cp "$d3p" "$elsewhere/d3p_plain"
+mkdir -p "$elsewhere/plain" && cp "$(dirname "$d3p")"/{d3p,d3p-io,d3p-all} "$elsewhere/plain/"
 if unshare -rm true 2>/dev/null; then
   if unshare -rm bash -c "mount -t tmpfs none '$src' && cd / &&
-       '$elsewhere/d3p_plain' train --count-params --preset tiny" > "$work/ns.txt" 2>&1 &&
+       '$elsewhere/plain/d3p' train --count-params --preset tiny" > "$work/ns.txt" 2>&1 &&
      grep -q "^total: " "$work/ns.txt"; then
     ok "with $src hidden (tmpfs over it), --preset tiny loads"
   else
