@@ -39,10 +39,12 @@ json OptionalJson(const std::string& root, const std::string& rel, std::string* 
   }
 }
 
+// A regular file `rel` inside the item: what the page may offer to show (a FIFO or a device
+// named report.png is not offered; serving it is refused, 403).
 bool Exists(const std::string& root, const std::string& rel) {
   try {
-    ResolveInside(root, rel);
-    return true;
+    std::error_code ec;
+    return std::filesystem::is_regular_file(ResolveInside(root, rel), ec);
   } catch (const HttpError&) {
     return false;
   }

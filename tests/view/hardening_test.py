@@ -116,6 +116,9 @@ def fifos():
     check(cells["a"]["status"] == "refused" and "cells/a/cell.json" in cells["a"]["error"]
           and "FIFO" in cells["a"]["error"], "FIFO cell.json: %r" % cells["a"])
     os.mkfifo(study + "/report.png")
+    st, _, body = get(srv, "/api/info")
+    check(st == 200 and json.loads(body)["has_report_png"] is False,
+          "a FIFO report.png is offered to the page: %d %r" % (st, body[:200]))
     st, _, body = get(srv, "/api/study/report.png")
     check(st == 403 and b"report.png" in body and b"FIFO" in body, "FIFO report.png: %d %r" % (st, body))
     srv.stop()
