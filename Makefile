@@ -17,13 +17,14 @@ DEBIAN_PACKAGES := \
   cyclonedds-dev cyclonedds-tools libmujoco-dev libosmesa6-dev \
   python3 python3-numpy python3-h5py python3-yaml python3-scipy python3-opencv \
   python3-rosbag python3-torch python3-torchvision python3-onnx \
+  python3-dev pybind11-dev python3-pytest \
   libblosc-dev python3-zarr python3-numcodecs \
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libsnappy-dev python3-av \
   clang clang-format libfuzzer-14-dev libclang-rt-14-dev time \
   slurm-wlm munge \
   libcpp-httplib-dev chromium chromium-driver python3-selenium
 
-.PHONY: deps configure build build-demo test demo clean
+.PHONY: deps configure build build-demo python test demo clean
 
 deps:
 	@missing=$$(for p in $(DEBIAN_PACKAGES); do \
@@ -53,6 +54,11 @@ build: configure
 # Only what the demo runs: the `d3p` binary (no test executables, no fuzzers).
 build-demo: configure
 	cmake --build $(BUILD) -j $(JOBS) --target d3p
+
+# The Python module (`import d3p`, docs/python.md): then PYTHONPATH=$(BUILD)/python.
+python: deps configure
+	cmake --build $(BUILD) -j $(JOBS) --target _d3p d3p_h5zstd
+	@echo "make python: PYTHONPATH=$(BUILD)/python /usr/bin/python3 -c 'import d3p'"
 
 test: deps build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

@@ -17,6 +17,9 @@ add_subdirectory(tools)
 add_subdirectory(cluster)
 add_subdirectory(study)
 add_subdirectory(view)  # d3p view
+if(D3P_WITH_PYTHON)
+  add_subdirectory(python)  # import d3p
+endif()
 add_test(NAME include_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/include_rules.sh
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(include_rules PROPERTIES LABELS lint)

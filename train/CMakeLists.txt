@@ -13,7 +13,7 @@ foreach(f ${D3P_PRESET_FILES})
 endforeach()
 configure_file(presets.cc.in ${CMAKE_CURRENT_BINARY_DIR}/presets_gen.cc @ONLY)
 d3p_module(train
-  SOURCES ${CMAKE_CURRENT_BINARY_DIR}/presets_gen.cc config.cc loader.cc plot.cc step.cc
+  SOURCES ${CMAKE_CURRENT_BINARY_DIR}/presets_gen.cc config.cc loader.cc batches.cc plot.cc step.cc
           trainer.cc bench.cc optim.cc launch.cc distributed.cc
   PUBLIC_DEPS d3p::dataset d3p::augment d3p::model
   PRIVATE_DEPS d3p::base ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json

@@ -11,6 +11,25 @@
 
 #include "augment/augment.h"
 
+namespace d3p::train {
+
+model::Normalizer MakeNormalizer(const dataset::Stats& s, NormGuard guard) {
+  model::Normalizer n;
+  for (size_t d = 0; d < s.p02.size(); ++d) {
+    n.center.push_back(0.5f * (s.p02[d] + s.p98[d]));
+    float r = s.p98[d] - s.p02[d];
+    if (guard == NormGuard::kAuthors) {
+      r = std::max(r, 1e-8f);
+    } else if (r < 1e-4f) {
+      r = 1.0f;
+    }
+    n.range.push_back(r);
+  }
+  return n;
+}
+
+}  // namespace d3p::train
+
 namespace d3p::train::internal {
 namespace {
 
@@ -54,21 +73,6 @@ const std::vector<int64_t>* FindSplit(const dataset::DatasetInfo& info, const st
 }
 
 }  // namespace
-
-model::Normalizer MakeNormalizer(const dataset::Stats& s, NormGuard guard) {
-  model::Normalizer n;
-  for (size_t d = 0; d < s.p02.size(); ++d) {
-    n.center.push_back(0.5f * (s.p02[d] + s.p98[d]));
-    float r = s.p98[d] - s.p02[d];
-    if (guard == NormGuard::kAuthors) {
-      r = std::max(r, 1e-8f);
-    } else if (r < 1e-4f) {
-      r = 1.0f;
-    }
-    n.range.push_back(r);
-  }
-  return n;
-}
 
 DataSource OpenData(const TrainConfig& c) {
   if (c.data.empty()) throw std::invalid_argument("config key 'data': no dataset given (--data)");

@@ -13,38 +13,15 @@
 #include <vector>
 
 #include "dataset/dataset.h"
+#include "train/batches.h"
 #include "train/config.h"
 
 namespace d3p::train::internal {
 
-// The per-dimension normaliser from the dataset's p02/p98 (range guarded per `guard`).
-model::Normalizer MakeNormalizer(const dataset::Stats& s, NormGuard guard);
-
-// One batch on the host. B may be smaller than batch_size for the last batch of an epoch.
-struct HostBatch {
-  int64_t step = 0;           // sampler position this batch is for
-  int b = 0;                  // samples
-  std::vector<float> images;  // [B, 2, V, 3, S, S] in [0, 1]
-  std::vector<float> aug;     // [B, 2, V, 3, S, S] T_r (empty without augment)
-  std::vector<float> qpos;    // [B, 2, Dq] normalised
-  std::vector<float> action;  // [B, 2, l, Da] normalised (raw zero padding normalised)
-  std::vector<float> pad;     // [B, 2, l] 1 past the episode end
-  // model::UsesHistory(config) only: the earlier frames of each half, oldest first,
-  // [B, 2, F - 1, V, 3, S, S] in [0, 1] (F = lstm_frames): the frame of each half's step
-  // minus k lstm_stride for k = F-1 .. 1, the episode's first frame where that is before it.
-  std::vector<float> history;
-  std::vector<int64_t> windows;  // [B] window ids in the reader
-  // Data-parallel view: this rank's B samples are [offset, offset + B) of the step's global
-  // batch of global_b samples, which starts at sample cursor `cursor` (samples drawn so far).
-  int64_t cursor = 0;
-  int global_b = 0, offset = 0;
-};
-
-// The shapes every batch has.
-struct BatchShape {
-  int views = 0, size = 0, qpos_dim = 0, action_dim = 0, chunk = 0;
-  int history = 0;  // earlier frames per half (lstm_frames - 1 with the LSTM condition, else 0)
-};
+// The public pieces (train/batches.h), by their old names.
+using train::BatchShape;
+using train::HostBatch;
+using train::MakeNormalizer;
 
 // Opens the dataset for a config and checks it: cameras present, dims as configured, split
 // names known. Throws std::invalid_argument naming the stream or key.

@@ -16,11 +16,13 @@
 //   train/launch.h  Launch, DetectLaunch, ExpandHostList, ParallelOptions
 //   train/log.h     LogRow, ReadLog, PlotCurves
 //   train/bench.h   Bench, BenchJson, BenchRank (`d3p bench train`)
+//   train/batches.h HostBatch, BatchShape, MakeNormalizer, BatchStream (the loader's batches)
 // (train/testing.h, the hooks of the module's tests and peers, is not public.)
 #pragma once
 
 #include "augment/augment.h"
 #include "model/config.h"
+#include "train/batches.h"
 #include "train/bench.h"
 #include "train/config.h"
 #include "train/launch.h"

@@ -8,14 +8,14 @@
 set -uo pipefail
 cd "$1" || exit 1
 fail=0
-modules="base dataset interop ingest record augment model train export sim view study"
+modules="base dataset interop ingest record augment model train export sim view study python"
 # The declared public headers, module by module (docs/architecture.md).
 public="base/base.h base/yaml.h dataset/dataset.h dataset/info.h dataset/writer.h dataset/reader.h \
 dataset/validate.h dataset/lint.h dataset/synthetic.h dataset/hdf5.h interop/interop.h \
 interop/foreign.h interop/codec.h interop/image.h ingest/ingest.h ingest/recording.h \
 record/record.h augment/augment.h model/config.h model/model.h model/networks.h model/losses.h \
 model/schedule.h model/checkpoint.h train/train.h train/config.h train/loop.h train/launch.h \
-train/log.h train/bench.h export/export.h export/bundle.h export/policy.h export/replay.h \
+train/log.h train/bench.h train/batches.h export/export.h export/bundle.h export/policy.h export/replay.h \
 export/bench.h sim/sim.h sim/task.h sim/demos.h sim/eval.h sim/bench.h view/view.h \
 study/study.h"
 is_public() { for p in $public; do [ "$p" = "$1" ] && return 0; done; return 1; }
@@ -38,6 +38,7 @@ rule "MuJoCo/OSMesa" 'mujoco/|GL/osmesa' 'sim'
 rule "cpp-httplib" 'httplib\.h' 'view'
 rule "FFmpeg" 'libav[a-z]*/|libswscale/' 'interop'
 rule "snappy" 'snappy' 'interop'
+rule "pybind11/Python" 'pybind11/|Python\.h' 'python'
 
 # Public headers: only <std> and other public d3p headers; a third-party header only where the
 # header is that library's edge (model/model.h and the model headers it includes but
@@ -95,7 +96,8 @@ declare -A uses=(
   [record]="base dataset ingest" [augment]="base dataset" [model]="base"
   [train]="base dataset augment model" [export]="base dataset augment model train"
   [sim]="base dataset interop" [view]="base dataset augment"
-  [study]="base dataset model train export sim")
+  [study]="base dataset model train export sim"
+  [python]="base dataset model train export")
 for m in $modules; do
   if [ -z "${uses[$m]+set}" ]; then
     echo "$m/ has no row in this script's 'uses' table (docs/architecture.md's may-use column)"
