@@ -80,10 +80,8 @@ def main():
     ap.add_argument("--d3p", required=True, help="the d3p binary (makes the data and bundle)")
     ap.add_argument("--data", help="a d3p dataset (default: d3p synth, 8 episodes, 96 px)")
     ap.add_argument("--bundle", help="a bundle (default: d3p train --preset tiny + export)")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--batch", type=int, default=8)
-    ap.add_argument("--windows", type=int, default=400)
-    ap.add_argument("--queries", type=int, default=20)
+    for name, default in (("workers", 2), ("batch", 8), ("windows", 400), ("queries", 20)):
+        ap.add_argument("--" + name, type=int, default=default)
     a = ap.parse_args()
     torch.set_num_threads(1)
     tmp = tempfile.mkdtemp(prefix="d3p_python_bench_")

@@ -10,6 +10,9 @@
 #include "train/config.h"
 
 namespace d3p::python::internal {
+
+using namespace pybind11::literals;
+
 namespace {
 
 class Stream {
@@ -65,14 +68,10 @@ void BindLoader(py::module_& m) {
       .def_property_readonly("shape",
                              [](const Stream& s) {
                                const train::BatchShape& b = s.stream().shape();
-                               py::dict d;
-                               d["views"] = b.views;
-                               d["size"] = b.size;
-                               d["qpos_dim"] = b.qpos_dim;
-                               d["action_dim"] = b.action_dim;
-                               d["chunk"] = b.chunk;
-                               d["history"] = b.history;
-                               return d;
+                               return py::dict("views"_a = b.views, "size"_a = b.size,
+                                               "qpos_dim"_a = b.qpos_dim,
+                                               "action_dim"_a = b.action_dim, "chunk"_a = b.chunk,
+                                               "history"_a = b.history);
                              })
       .def_property_readonly("normalizer",
                              [](const Stream& s) {

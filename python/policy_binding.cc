@@ -9,41 +9,30 @@
 #include "python/arrays.h"
 
 namespace d3p::python::internal {
+
+using namespace pybind11::literals;
+
 namespace {
 
 using U8Image = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>;
 using Floats = py::array_t<float, py::array::c_style | py::array::forcecast>;
 
+// What a caller needs to build observations and run queries; the bundle's bundle.json has the rest.
 py::dict BundleDict(const export_::BundleInfo& b) {
-  py::dict d;
-  d["path"] = b.path;
-  d["system"] = model::Name(b.system);
-  d["cameras"] = b.cameras;
-  d["image_size"] = b.image_size;
-  d["qpos_dim"] = b.qpos_dim;
-  d["action_dim"] = b.action_dim;
-  d["horizon"] = b.horizon;
-  d["chunk"] = b.chunk;
-  d["diffusion_steps"] = b.diffusion_steps;
-  d["fps"] = b.fps;
-  d["action_kind"] = b.action_kind;
-  d["action_names"] = b.action_names;
-  d["train_step"] = b.train_step;
-  return d;
+  return py::dict("path"_a = b.path, "system"_a = model::Name(b.system), "cameras"_a = b.cameras,
+                  "image_size"_a = b.image_size, "qpos_dim"_a = b.qpos_dim,
+                  "action_dim"_a = b.action_dim, "horizon"_a = b.horizon, "chunk"_a = b.chunk,
+                  "action_kind"_a = b.action_kind, "action_names"_a = b.action_names);
 }
 
 py::dict ResultDict(export_::ActResult&& r) {
   const py::ssize_t l = r.chunk, da = r.action_dim;
   const py::ssize_t sampled = static_cast<py::ssize_t>(r.sampled.size());
   const auto& t = r.timings;
-  py::dict timings;
-  timings["encoder_ms"] = t.encoder_ms;
-  timings["dko_ms"] = t.dko_ms;
-  timings["fusion_ms"] = t.fusion_ms;
-  timings["sampling_ms"] = t.sampling_ms;
-  timings["test_loss_ms"] = t.test_loss_ms;
-  timings["aggregation_ms"] = t.aggregation_ms;
-  timings["total_ms"] = t.total_ms;
+  const py::dict timings("encoder_ms"_a = t.encoder_ms, "dko_ms"_a = t.dko_ms,
+                         "fusion_ms"_a = t.fusion_ms, "sampling_ms"_a = t.sampling_ms,
+                         "test_loss_ms"_a = t.test_loss_ms, "aggregation_ms"_a = t.aggregation_ms,
+                         "total_ms"_a = t.total_ms);
   py::dict d;
   d["horizon"] = r.horizon;
   d["actions"] = Own(std::move(r.actions), {l, da});

@@ -1,5 +1,5 @@
 d3p_test(train
-  SOURCES config_test.cc loader_test.cc sampler_test.cc parity_test.cc
+  SOURCES config_test.cc loader_test.cc batches_test.cc sampler_test.cc parity_test.cc
           trainer_test.cc optim_test.cc
           distributed_test.cc
   DEPS d3p::train d3p::dataset ${TORCH_LIBRARIES})
