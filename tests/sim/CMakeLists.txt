@@ -9,4 +9,9 @@ if(D3P_WITH_TORCH)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop_test.sh $<TARGET_FILE:d3p>
                    ${CMAKE_BINARY_DIR}/test-work/closed-loop)
   set_tests_properties(sim_closed_loop_beats_hold PROPERTIES LABELS "sim;closed_loop" TIMEOUT 1800)
+  add_test(NAME sim_peer_closed_loop_beats_floors
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer_closed_loop_test.sh $<TARGET_FILE:d3p>
+                   ${CMAKE_BINARY_DIR}/test-work/peer-closed-loop)
+  set_tests_properties(sim_peer_closed_loop_beats_floors PROPERTIES LABELS "sim;closed_loop"
+                       TIMEOUT 1800)
 endif()

@@ -4,7 +4,9 @@
 # dataset's own cameras corner2 + gripperPOV) beats both honest floors closed loop on unseen
 # scenes: its hand comes nearer the button than the do-nothing (hold) and uniform-random
 # controllers' closest approach (half of the better one's), and it succeeds no less often than
-# either. The full-length figure (8000 steps, 40 scenes) is in docs/results.md, "Peer benchmarks".
+# either. Measured (main@ab5aad9, loaded 2-core VM, 12 min wall, 4m52s CPU): policy 0/4, closest
+# 6.6 cm; hold 0/3, 49.5 cm; random 0/3, 43.5 cm. 1500 steps reach the button, not yet press it:
+# the full-length figure (8000 steps, 40 scenes) is in docs/results.md, "Peer benchmarks".
 # Usage: peer_closed_loop_test.sh D3P WORK_DIR
 set -euo pipefail
 d3p=$1 work=$2
