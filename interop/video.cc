@@ -53,8 +53,18 @@ void OnLog(void* avcl, int level, const char* fmt, va_list vl) {
   Log& log = ThreadLog();
   char line[512];
   av_log_format_line2(avcl, level, fmt, vl, line, sizeof(line), &log.print_prefix);
-  std::string text(line);
-  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  // One line: FFmpeg's messages may hold newlines of their own ("... unspecified pixel
+  // format\nConsider increasing the value for the 'analyzeduration' ..."), which would break
+  // the one-line error that quotes them. Each run of them becomes one space.
+  std::string text;
+  for (const char* c = line; *c; ++c) {
+    const bool nl = *c == '\n' || *c == '\r';
+    if (!nl)
+      text += *c;
+    else if (!text.empty() && text.back() != ' ')
+      text += ' ';
+  }
+  while (!text.empty() && text.back() == ' ') text.pop_back();
   if (text.empty()) return;
   log.lines.push_back(text);
   if (log.lines.size() > kKeptMessages) log.lines.pop_front();

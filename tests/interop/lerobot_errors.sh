@@ -58,6 +58,17 @@ expect_error "truncated mp4" x7.h5 "file-000.mp4" "$d3p" ingest trunc_mp4 -o x7.
 fresh no_mp4
 rm no_mp4/videos/observation.images.wrist/chunk-000/file-000.mp4
 expect_error "missing mp4" x8.h5 "no such video file" "$d3p" ingest no_mp4 -o x8.h5 --strict
+# Issue 33 item 13: an MP4 whose avcC box is zeroed makes FFmpeg log "... unspecified pixel
+# format\nConsider increasing the value for the 'analyzeduration' ...": one line all the same.
+fresh bad_avcc
+$py - bad_avcc/videos/observation.images.front/chunk-000/file-000.mp4 <<'PY'
+import sys
+p = sys.argv[1]; b = bytearray(open(p, "rb").read()); i = b.index(b"avcC") + 4
+b[i:i + 20] = bytes(20); open(p, "wb").write(b)
+PY
+expect_error "damaged avcC (FFmpeg's two-line log)" x8b.h5 \
+  "observation.images.front/chunk-000/file-000.mp4: .*FFmpeg: .*Consider increasing" \
+  "$d3p" ingest bad_avcc -o x8b.h5 --strict
 # Issue 33 items 7 and 9: meta/info.json that would make the reader allocate what the data cannot
 # need, or read outside the dataset folder. set_info DIR KEY JSON_VALUE edits one field.
 set_info() {
