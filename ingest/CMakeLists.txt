@@ -2,7 +2,7 @@
 # (interop/foreign.h, adapted in foreign_source.cc) -> a dataset; synchronisation, sharding and
 # --update. Decompression and the PNG decoder are interop's (interop/codec.h, interop/image.h).
 d3p_module(ingest
-  SOURCES ingest.cc formats.cc foreign_source.cc sha256.cc shard.cc bench.cc
+  SOURCES ingest.cc defaults.cc formats.cc foreign_source.cc sha256.cc shard.cc bench.cc
           recording.cc mcap.cc rosbag2.cc rosbag1.cc messages.cc image.cc sync.cc
           recording_source.cc topics.cc mcap_writer.cc
   PUBLIC_DEPS d3p::dataset

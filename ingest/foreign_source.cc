@@ -28,6 +28,9 @@ interop::ForeignOptions ToForeign(const IngestOptions& o) {
   f.cameras = o.mapping.cameras;
   f.joints = o.mapping.joints;
   switch (o.mapping.action) {
+    case ActionSource::kDefault:
+      f.action = interop::ForeignAction::kDefault;
+      break;
     case ActionSource::kObservedState:
       f.action = interop::ForeignAction::kObservedState;
       break;
@@ -41,6 +44,7 @@ interop::ForeignOptions ToForeign(const IngestOptions& o) {
   f.action_key = o.mapping.action_topic;
   f.rate_hz = o.rate_hz;
   f.image_size = o.image_size;
+  f.upscale = o.upscale;
   f.depth = o.depth;
   return f;
 }
@@ -83,6 +87,7 @@ class ForeignAdapter : public Source {
   double fps() const override { return s_->fps(); }
   std::vector<std::string> joint_names() const override { return s_->joint_names(); }
   std::string action_kind() const override { return s_->action_kind(); }
+  std::string recorded_action() const override { return s_->recorded_action(); }
 
  private:
   std::unique_ptr<interop::ForeignSource> s_;

@@ -13,6 +13,7 @@
 namespace d3p::ingest::internal {
 
 using interop::DecodePng;
+using interop::OutputSide;
 using interop::PngMode;
 namespace {
 
@@ -183,11 +184,12 @@ RgbImage Finish(const cv::Mat& img, const ImageTarget& t, int to_rgb) {
     src = src(cv::Rect((src.cols - s) / 2, (src.rows - s) / 2, s, s));
   }
   RgbImage out;
-  if (t.size == 0) {
+  const int side = OutputSide(t.size, t.upscale, src.rows, src.cols);  // interop/image.h
+  if (side == 0) {
     out.height = src.rows;
     out.width = src.cols;
   } else {
-    out.height = out.width = t.size;
+    out.height = out.width = side;
   }
   out.pixels.resize(static_cast<size_t>(out.height) * out.width * 3);
   cv::Mat dst(out.height, out.width, CV_8UC3, out.pixels.data());
@@ -353,14 +355,10 @@ RgbImage FinishImage(const DecodedImage& img, const ImageTarget& t) {
 }
 
 void FinishedSize(int h, int w, const ImageTarget& t, int* out_h, int* out_w) {
-  if (t.size > 0) {
-    *out_h = *out_w = t.size;
-  } else if (t.center_crop && h != w) {
-    *out_h = *out_w = std::min(h, w);
-  } else {
-    *out_h = h;
-    *out_w = w;
-  }
+  if (t.center_crop && h != w) h = w = std::min(h, w);
+  const int side = OutputSide(t.size, t.upscale, h, w);
+  *out_h = side > 0 ? side : h;
+  *out_w = side > 0 ? side : w;
 }
 
 // OpenCV reports failures as cv::Exception; callers see std::runtime_error like every other

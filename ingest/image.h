@@ -28,6 +28,7 @@ using interop::PngSize;
 struct ImageTarget {
   int size = 128;            // output side in pixels; 0 = source size
   bool center_crop = false;  // crop the centre square before resizing
+  bool upscale = true;       // false: an image (cropped) no larger than size keeps its size
 };
 
 struct RgbImage {

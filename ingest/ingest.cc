@@ -26,6 +26,7 @@
 #include <tuple>
 
 #include "base/base.h"
+#include "ingest/defaults.h"
 #include "ingest/run_lock.h"
 #include "ingest/shard.h"
 #include "ingest/source.h"
@@ -40,6 +41,7 @@ using nlohmann::json;
 
 const char* ActionName(ActionSource a) {
   switch (a) {
+    case ActionSource::kDefault:  // what a recording makes of it; Ingest resolves it first
     case ActionSource::kObservedState:
       return "observed_state";
     case ActionSource::kNextState:
@@ -146,6 +148,17 @@ bool StopRequested(const IngestOptions& o) {
   throw Stopped(o.output + ": stopped by a signal before it was written (nothing changed)");
 }
 
+// Throws when option `key` of the file `base` (its provenance's options `have`) is not `want`.
+void CheckSameOption(const std::string& base, const std::string& flag, const std::string& key,
+                     const json& have, const json& want) {
+  if (have.contains(key) && have[key] == want) return;
+  throw std::invalid_argument(base + ": was converted with " + key + " = " +
+                              (have.contains(key) ? have[key].dump() : std::string("(unset)")) +
+                              ", this run has " + want.dump() + "; " + flag +
+                              " appends with the file's own options: give the same ones, or "
+                              "write a new file");
+}
+
 // --update: the output's provenance, checked against this run's options.
 json UpdateBase(const IngestOptions& o, const std::string& base,
                 std::string* provenance_json = nullptr) {
@@ -165,17 +178,22 @@ json UpdateBase(const IngestOptions& o, const std::string& base,
     throw std::invalid_argument(base + ": is one shard of a set; " + flag +
                                 " needs the merged "
                                 "conversion (d3p merge of the shards)");
-  json want = OptionsObject(o), have = prov["options"];
+  json want = OptionsObject(o);
   for (auto it = want.begin(); it != want.end(); ++it) {
     if (it.key() == "shard") continue;  // a merged shard set is one conversion
-    if (!have.contains(it.key()) || have[it.key()] != it.value())
-      throw std::invalid_argument(
-          base + ": was converted with " + it.key() + " = " +
-          (have.contains(it.key()) ? have[it.key()].dump() : std::string("(unset)")) +
-          ", this run has " + it.value().dump() + "; " + flag +
-          " appends with the file's own options: give the same ones, or write a new file");
+    // --action default: compared once the inputs are open (CheckResolvedAction)
+    if (it.key() == "action" && o.mapping.action == ActionSource::kDefault) continue;
+    CheckSameOption(base, flag, it.key(), prov["options"], it.value());
   }
   return prov;
+}
+
+// --update / --since with --action default: the action the inputs resolved it to must be the
+// file's.
+void CheckResolvedAction(const IngestOptions& o, ActionSource used, const json& base_prov) {
+  if (o.mapping.action != ActionSource::kDefault || !base_prov.contains("options")) return;
+  CheckSameOption(o.update ? o.output : o.since, o.update ? "--update" : "--since", "action",
+                  base_prov["options"], ActionName(used));
 }
 
 bool SameInput(const json& a, const json& b) {
@@ -674,9 +692,16 @@ struct Streamed {
 // commits each input on its own with the provenance of everything committed.
 class IngestWriter {
  public:
+  // `action`: the provenance's action record (internal::ActionRecord; null: none).
   IngestWriter(const IngestOptions& o, const OpenedInputs& in, Selection* sel,
-               const dataset::WriterOptions& wo, IngestReport* report)
-      : o_(o), in_(in), sel_(*sel), wo_(wo), report_(*report) {
+               const dataset::WriterOptions& wo, json action, IngestReport* report)
+      : o_(o),
+        in_(in),
+        sel_(*sel),
+        wo_(wo),
+        action_(std::move(action)),
+        kept_(o),
+        report_(*report) {
     if (!o.update) writer_.emplace(dataset::Writer::Create(o.output, wo));
     const json& bp = sel_.base_prov;
     up_inputs_ = sel_.appending ? bp["inputs"] : json::array();
@@ -708,6 +733,7 @@ class IngestWriter {
     if (!writer_ && !sel_.appending && report_.episodes.empty())
       throw std::runtime_error(o_.output + ": every episode was skipped; first problem: " +
                                (report_.issues.empty() ? "?" : report_.issues.front().message));
+    if (!kept_.empty()) report_.notes.push_back(o_.output + ": " + kept_.Note());
   }
 
   // A new file: its provenance and splits, then the rename into place.
@@ -729,6 +755,8 @@ class IngestWriter {
                  {"inputs", inputs},     {"episodes", episodes_},
                  {"skipped", skipped},   {"options", OptionsObject(o_)}};
     if (!sel_.since.is_null()) prov["since"] = sel_.since;
+    AddDefaults(&prov);
+    if (!kept_.empty()) report_.notes.push_back(o_.output + ": " + kept_.Note());
     if (o_.shard_count > 1) {
       std::vector<std::string> split_order;
       for (const auto& sp : splits_) split_order.push_back(sp.first);
@@ -745,6 +773,14 @@ class IngestWriter {
   }
 
  private:
+  // What the defaults chose (ingest/defaults.h), in the provenance `prov` of a new file or of
+  // an update (whose base already has the action record).
+  void AddDefaults(json* prov) const {
+    if (!action_.is_null() && !prov->contains("action")) (*prov)["action"] = action_;
+    if (!kept_.empty())
+      (*prov)["images"] = kept_.Record(prov->contains("images") ? (*prov)["images"] : json());
+  }
+
   void OpenWriter() {
     if (writer_) return;
     if (sel_.appending) {
@@ -777,6 +813,7 @@ class IngestWriter {
     prov["inputs"] = up_inputs_;
     prov["episodes"] = up_episodes_;
     prov["skipped"] = up_skipped_;
+    AddDefaults(&prov);
     writer_->set_provenance_json(prov.dump());
     if (StopRequested(o_)) ThrowStopped(o_, committed_);
     writer_->Finish();
@@ -806,6 +843,7 @@ class IngestWriter {
           OpenWriter();
           if (item.meta.source.empty()) item.meta.source = w.ref.label;
           s.frames = item.meta.num_frames;
+          kept_.Add(item.meta);
           writer_->BeginEpisode(item.meta);
           s.begun = true;
         } else {
@@ -847,6 +885,7 @@ class IngestWriter {
     } else if (ok) {
       try {
         OpenWriter();
+        kept_.Add(d.episode);
         writer_->Add(std::move(d.episode));  // takes its compressed frames, keeps the rest
       } catch (const std::invalid_argument& e) {
         ok = false;
@@ -894,6 +933,8 @@ class IngestWriter {
   const OpenedInputs& in_;
   Selection& sel_;
   const dataset::WriterOptions wo_;
+  const json action_;         // the provenance's action record (null: no input records actions)
+  internal::KeptSizes kept_;  // cameras kept at their source size
   IngestReport& report_;
   std::optional<dataset::Writer> writer_;
   // --update
@@ -943,7 +984,12 @@ IngestReport Ingest(const IngestOptions& o) {
     report.wrote = false;
     return report;
   }
-  IngestWriter writer(o, in, &sel, MakeWriterOptions(o, in.sources), &report);
+  // --action default, resolved for these inputs (ingest/defaults.h): the options written.
+  IngestOptions resolved = o;
+  resolved.mapping.action = internal::ResolveAction(o, in.sources, in.opened);
+  CheckResolvedAction(o, resolved.mapping.action, sel.base_prov);
+  IngestWriter writer(resolved, in, &sel, MakeWriterOptions(resolved, in.sources),
+                      internal::ActionRecord(o, resolved.mapping.action, in.sources), &report);
   {
     DecodePool pool(o, in.work);
     writer.WriteAll(in.work, &pool);
@@ -976,7 +1022,9 @@ std::string ReportJson(const IngestReport& r) {
   json issues = json::array();
   for (const Issue& i : r.issues)
     issues.push_back({{"input", i.input}, {"where", i.where}, {"message", i.message}});
-  return json{{"episodes", eps}, {"issues", issues}, {"skipped", r.skipped}}.dump(2);
+  json out{{"episodes", eps}, {"issues", issues}, {"skipped", r.skipped}};
+  if (!r.notes.empty()) out["notes"] = r.notes;
+  return out.dump(2);
 }
 
 }  // namespace d3p::ingest

@@ -28,6 +28,10 @@ namespace d3p::ingest {
 
 // Which stream becomes the dataset's action rows.
 enum class ActionSource {
+  kDefault,        // the input's own recorded actions when it has them (LeRobot `action`, zarr
+                   //   data/action, robomimic actions, ALOHA /action, RLBench
+                   //   joint_position_action, D3P HDF5 actions/), as kCommandTopic; else (and for
+                   //   every recording) kObservedState. Inputs of both kinds at once are refused.
   kObservedState,  // a_t = the joint state observed at t (the D3P authors' convention)
   kNextState,      // a_t = the state observed at t+1 (the last frame repeats)
   kCommandTopic,   // a command topic (recordings) / the file's own actions (sim formats)
@@ -42,7 +46,7 @@ struct Mapping {
   std::vector<std::string> joint_names;     // order of the qpos dims; empty = first message's
   std::vector<std::string> gripper_joints;  // summed into one gripper value
   std::string gripper;                      // gripper topic (alternative to gripper_joints)
-  ActionSource action = ActionSource::kObservedState;
+  ActionSource action = ActionSource::kDefault;
   std::string action_topic;   // for kCommandTopic on recordings
   std::string episode_topic;  // std_msgs topic whose messages split episodes
 };
@@ -61,6 +65,9 @@ struct IngestOptions {
   double tolerance_s = 0.1;       // max age of a camera frame at a tick, s
   bool use_header_stamps = true;  // header.stamp when set, else log time
   int image_size = 128;           // output side in pixels; 0 keeps the source size
+  bool upscale = false;           // false: a source no larger than image_size on both sides
+                                  //   keeps its size (never upscaled; IngestReport::notes says
+                                  //   so); true (an explicit --image-size): resized up too
   bool center_crop = false;       // recordings: crop the centre square before resizing
   dataset::WriterOptions writer;  // h, l, pad mode, zstd level (fps is set from rate)
   int jobs = 1;                   // episodes decoded in parallel
@@ -122,6 +129,9 @@ struct IngestReport {
                                         //   run's block, and no output was written
   std::vector<Issue> issues;            // every defect seen, skipped episodes included
   int64_t skipped = 0;                  // episodes skipped (non-strict mode)
+  std::vector<std::string> notes;       // what a default chose that the user should know (a
+                                        //   camera kept at its source size), also in the
+                                        //   provenance
 };
 
 // Runs the whole conversion. Throws std::runtime_error "INPUT: ..." when nothing can be written
@@ -185,7 +195,9 @@ void MergeInto(const std::vector<std::string>& converted, const std::string& bas
 // Reads a map file (schemas/ingest_map.md: cameras, joints, joint_names, gripper_joints, gripper,
 // action, action_topic, rate, tolerance, stamps, image_size, crop) into `options`; a key whose
 // flag was on the command line (`given("--camera")`, ...) is skipped: flags win over the file.
-// `action` and `stamps` get the file's names (observed | next | command, header | log), checked.
+// `action` and `stamps` get the file's names (default | observed | next | command, header | log),
+// checked.
+// An image_size key sets `upscale`, as an explicit --image-size does.
 // Throws std::invalid_argument "PATH: ..." for unreadable YAML, a non-mapping, an unknown key,
 // a key given twice (nested ones too) or a bad value.
 void ApplyMapFile(const std::string& path, const std::function<bool(const char* flag)>& given,
@@ -198,7 +210,9 @@ std::string ReportJson(const IngestReport& report);
 // JSON, keys sorted (format, cameras [{name, source}], joints, joint_names, gripper_joints,
 // gripper, action, action_topic, episode_topic, rate_hz, tolerance_s, use_header_stamps,
 // image_size, horizon, chunk, pad_mode, zstd_level, shard [I, N], depth). Inputs, output, jobs,
-// progress and center_crop are not part of it. d3p record builds its provenance on it.
+// progress, center_crop and upscale are not part of it; action kDefault is written as
+// observed_state, what a recording makes of it (Ingest writes the action it resolved for its
+// inputs). d3p record builds its provenance on it.
 std::string OptionsJson(const IngestOptions& options);
 
 // `d3p bench ingest`: frames/s of Ingest on a generated 640x480 two-camera JPEG recording

@@ -44,7 +44,10 @@ void ApplyMapFile(const std::string& path, const std::function<bool(const char*)
     if (m["rate"] && !given("--rate")) in->rate_hz = m["rate"].as<double>();
     if (m["tolerance"] && !given("--tolerance")) in->tolerance_s = m["tolerance"].as<double>();
     if (m["stamps"] && !given("--stamps")) *stamps = m["stamps"].as<std::string>();
-    if (m["image_size"] && !given("--image-size")) in->image_size = m["image_size"].as<int>();
+    if (m["image_size"] && !given("--image-size")) {
+      in->image_size = m["image_size"].as<int>();
+      in->upscale = true;  // asked for by name, as --image-size N
+    }
     if (m["crop"] && !given("--crop")) {
       std::string c = m["crop"].as<std::string>();
       if (c != "center" && c != "none")
@@ -56,8 +59,8 @@ void ApplyMapFile(const std::string& path, const std::function<bool(const char*)
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }
-  if (*action != "observed" && *action != "next" && *action != "command")
-    throw std::invalid_argument(path + ": 'action' must be observed, next or command");
+  if (*action != "default" && *action != "observed" && *action != "next" && *action != "command")
+    throw std::invalid_argument(path + ": 'action' must be default, observed, next or command");
   if (*stamps != "header" && *stamps != "log")
     throw std::invalid_argument(path + ": 'stamps' must be header or log");
 }

@@ -393,14 +393,15 @@ class RecordingSource : public Source {
                     dataset::Episode* ep, FrameSink* sink) const {
     const size_t ncam = m_.cameras.size();
     const int64_t T = ep->num_frames;
-    const ImageTarget target{o_.image_size, o_.center_crop};
+    const ImageTarget target{o_.image_size, o_.center_crop, o_.upscale};
     std::vector<std::map<int64_t, std::vector<int64_t>>> needed(ncam);  // ordinal -> ticks
     for (size_t c = 0; c < ncam; ++c)
       for (int64_t k = 0; k < T; ++k) needed[c][p.cam_ordinal[c][sync.index[c][k]]].push_back(k);
     ep->cameras.resize(ncam);
     for (size_t c = 0; c < ncam; ++c) {
       ep->cameras[c].name = m_.cameras[c].first;
-      if (o_.image_size > 0) ep->cameras[c].height = ep->cameras[c].width = o_.image_size;
+      if (o_.image_size > 0 && o_.upscale)  // else a smaller source keeps its size: known later
+        ep->cameras[c].height = ep->cameras[c].width = o_.image_size;
     }
     FrameQueue queue(sink, ep);
     queue.BeginIfSized();

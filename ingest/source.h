@@ -93,6 +93,10 @@ class Source {
   // What the action rows mean under --action command, if the format knows (else the options'
   // writer.action_kind stays), e.g. "robomimic:OSC_POSE".
   virtual std::string action_kind() const { return ""; }
+  // The actions the input records itself (what --action command reads), named for people, e.g.
+  // "data/action"; "" for none (recordings: a command topic is never assumed). Known once List()
+  // returned; ActionSource::kDefault reads them when this is not empty.
+  virtual std::string recorded_action() const { return ""; }
 };
 
 struct Format {

@@ -1,8 +1,9 @@
 // ALOHA / ACT HDF5: one file per episode (episode_N.hdf5) or a folder of them.
 // /observations/qpos [T, 14], /observations/images/<cam> uint8 [T, 480, 640, 3] (raw) or
 // [T, L] (JPEG rows zero-padded to L, with /compress_len, ACT++ / mobile-ALOHA), /action [T, 14]
-// (the leader arms' joint positions: --action command). qpos fields: --joints names datasets
-// under /observations (default qpos). Control rate: ACT records at 50 Hz; pass --rate 50.
+// (the leader arms' joint positions: the default action, and --action command). qpos fields:
+// --joints names datasets under /observations (default qpos). Control rate: ACT records at 50 Hz;
+// pass --rate 50.
 #include "interop/episode_files.h"
 #include "interop/foreign_common.h"
 

@@ -2,9 +2,9 @@
 // episode_000.hdf5 ... in a <Task>_joint/ folder, read in natural order.
 // /observations/images/<cam> uint8 [T, 128, 128, 3], /observations/proprioception/{jpos [T, 7],
 // jvel, gripper_pose, gripper_open [T, 1]}, /actions/{jpos, epos, open}. qpos fields: --joints
-// names proprioception datasets (default jpos,gripper_open: their 8-d proprio). `--action
-// command` gives [actions/jpos, actions/open], which equals the observed state (their
-// convention a_t = q_t; the default --action observed gives the same rows).
+// names proprioception datasets (default jpos,gripper_open: their 8-d proprio). The default
+// action (and `--action command`) is [actions/jpos, actions/open], which equals the observed
+// state (their convention a_t = q_t; --action observed gives the same rows).
 #include "interop/episode_files.h"
 #include "interop/foreign_common.h"
 

@@ -1,5 +1,6 @@
 #include "interop/episode_files.h"
 
+#include <atomic>
 #include <filesystem>
 #include <stdexcept>
 
@@ -53,6 +54,9 @@ class EpisodeFilesSource : public ForeignSource {
         continue;
       }
       if (!h5::IsDataset(f, layout_.marker)) continue;
+      bool recorded = !layout_.command.empty();
+      for (const std::string& ds : layout_.command) recorded = recorded && h5::IsDataset(f, ds);
+      if (recorded) recorded_ = Join(layout_.command);
       std::vector<std::string> fields = h5::IsGroup(f, layout_.qpos_group)
                                             ? Members(f, layout_.qpos_group)
                                             : std::vector<std::string>{};
@@ -79,13 +83,14 @@ class EpisodeFilesSource : public ForeignSource {
       }
       break;
     }
+    options_.action = ResolveAction(options_.action, recorded_);
     std::vector<ForeignEpisodeRef> refs;
     for (const std::string& file : files) refs.push_back({path_, file, file, {}});
     return refs;
   }
 
   dataset::Episode Read(const ForeignEpisodeRef& ref, std::vector<ForeignStream>* streams,
-                        std::vector<ForeignIssue>*) override {
+                        std::vector<ForeignIssue>* issues) override {
     h5::File f = h5::OpenFile(ref.key);
     if (!h5::IsDataset(f, layout_.marker))
       throw std::runtime_error(ref.key + ": no " + layout_.marker + " (not a " + layout_.format +
@@ -125,7 +130,8 @@ class EpisodeFilesSource : public ForeignSource {
     for (const auto& [name, src] : cameras_) {
       dataset::CameraFrames cam;
       cam.name = name;
-      AppendCamera(f, layout_.images + "/" + src, n, options_.image_size, &cam);
+      if (AppendCamera(f, layout_.images + "/" + src, n, options_, &cam))
+        NoteUpscale(path_, name, 0, 0, cam.height, &noted_upscale_, issues);
       e.cameras.push_back(std::move(cam));
     }
     streams->push_back({layout_.qpos_group, n, options_.rate_hz});
@@ -133,6 +139,7 @@ class EpisodeFilesSource : public ForeignSource {
   }
 
   std::vector<std::string> joint_names() const override { return joint_names_; }
+  std::string recorded_action() const override { return recorded_; }
 
  private:
   static std::vector<float> Interleave(const std::vector<std::vector<float>>& parts,
@@ -151,6 +158,8 @@ class EpisodeFilesSource : public ForeignSource {
   std::vector<std::string> keys_;
   std::vector<std::pair<std::string, std::string>> cameras_;
   std::vector<std::string> joint_names_;
+  std::string recorded_;  // the command datasets, when the first file has them all
+  std::atomic<bool> noted_upscale_{false};
 };
 
 }  // namespace

@@ -25,6 +25,8 @@ namespace d3p::interop {
 
 // Which stream becomes the dataset's action rows.
 enum class ForeignAction {
+  kDefault,        // the file's own recorded actions (kCommand) when it has them
+                   //   (ForeignSource::recorded_action), else kObservedState
   kObservedState,  // a_t = the joint state observed at t
   kNextState,      // a_t = the state observed at t+1 (the last frame repeats)
   kCommand,        // the file's own actions (robomimic actions, RLBench joint_position_action,
@@ -38,11 +40,13 @@ struct ForeignOptions {
   // format's default cameras.
   std::vector<std::pair<std::string, std::string>> cameras;
   std::string joints;  // the format's qpos keys, "a,b,c" ("" = the format's default)
-  ForeignAction action = ForeignAction::kObservedState;
+  ForeignAction action = ForeignAction::kDefault;
   std::string action_key;  // kCommand: the array / feature holding the actions ("" = the
                            //   format's default); only formats with ForeignFormat::action_key
   double rate_hz = 10.0;   // control rate when the format stores none, Hz
   int image_size = 128;    // output side in pixels; 0 keeps the source size
+  bool upscale = false;    // false: a source no larger than image_size on both sides keeps its
+                           //   size (never upscaled); true: resized up to image_size too
   bool depth = false;      // RLBench: also decode depth PNGs (near/far)
 };
 
@@ -87,7 +91,18 @@ class ForeignSource {
   virtual std::vector<std::string> joint_names() const { return {}; }
   // What the action rows mean under kCommand, if the format knows, e.g. "robomimic:OSC_POSE".
   virtual std::string action_kind() const { return ""; }
+  // The actions the input records itself (what kCommand reads), named for people, e.g.
+  // "data/action", "lerobot:action", "misc['joint_position_action']"; "" when it records none.
+  // Known once List() returned. kDefault reads them when this is not empty.
+  virtual std::string recorded_action() const { return ""; }
 };
+
+// kDefault resolved: kCommand when the input records actions (`recorded` not empty), else
+// kObservedState; other values unchanged.
+inline ForeignAction ResolveAction(ForeignAction asked, const std::string& recorded) {
+  if (asked != ForeignAction::kDefault) return asked;
+  return recorded.empty() ? ForeignAction::kObservedState : ForeignAction::kCommand;
+}
 
 struct ForeignFormat {
   std::string name;         // "rlbench", "robomimic", "aloha", "d3p-hdf5", "zarr", "lerobot"

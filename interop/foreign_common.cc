@@ -108,9 +108,14 @@ void PrepareCamera(int out_h, int out_w, dataset::CameraFrames* cam, const std::
 
 }  // namespace
 
-void AppendFrame(const uint8_t* rgb, int height, int width, int size, dataset::CameraFrames* cam,
-                 const std::string& where) {
+int OutputSide(const ForeignOptions& o, int height, int width) {
+  return interop::OutputSide(o.image_size, o.upscale, height, width);
+}
+
+bool AppendFrame(const uint8_t* rgb, int height, int width, const ForeignOptions& o,
+                 dataset::CameraFrames* cam, const std::string& where) {
   if (height <= 0 || width <= 0) throw std::runtime_error(where + ": empty image");
+  const int size = OutputSide(o, height, width);
   int out_h = size > 0 ? size : height, out_w = size > 0 ? size : width;
   PrepareCamera(out_h, out_w, cam, where);
   size_t off = cam->pixels.size();
@@ -118,16 +123,31 @@ void AppendFrame(const uint8_t* rgb, int height, int width, int size, dataset::C
   uint8_t* dst = cam->pixels.data() + off;
   if (out_h == height && out_w == width) {
     std::memcpy(dst, rgb, static_cast<size_t>(height) * width * 3);
-    return;
+    return false;
   }
   cv::Mat src(height, width, CV_8UC3, const_cast<uint8_t*>(rgb));
   cv::Mat out(out_h, out_w, CV_8UC3, dst);
-  int interp = (out_h <= height && out_w <= width) ? cv::INTER_AREA : cv::INTER_LINEAR;
-  cv::resize(src, out, cv::Size(out_w, out_h), 0, 0, interp);
+  const bool shrink = out_h <= height && out_w <= width;
+  cv::resize(src, out, cv::Size(out_w, out_h), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  return !shrink;
 }
 
-void AppendDepth(const std::vector<float>& metres, int height, int width, int size,
+void NoteUpscale(const std::string& input, const std::string& camera, int height, int width,
+                 int side, std::atomic<bool>* noted, std::vector<ForeignIssue>* issues) {
+  if (noted->exchange(true)) return;
+  issues->push_back(
+      {input, camera,
+       "upscaled " +
+           (height > 0 ? "from " + std::to_string(height) + "x" + std::to_string(width) + " "
+                       : std::string()) +
+           "to " + std::to_string(side) + "x" + std::to_string(side) + " as --image-size " +
+           std::to_string(side) +
+           " asked (no information is added; omit it to keep the source size)"});
+}
+
+void AppendDepth(const std::vector<float>& metres, int height, int width, const ForeignOptions& o,
                  dataset::CameraFrames* cam, int64_t* clamped) {
+  const int size = OutputSide(o, height, width);
   int out_h = size > 0 ? size : height, out_w = size > 0 ? size : width;
   PrepareCamera(out_h, out_w, cam, cam->name);
   cv::Mat src(height, width, CV_32FC1, const_cast<float*>(metres.data()));
@@ -172,6 +192,8 @@ void FillActions(ForeignAction source, const std::vector<float>& command, int co
                   e->action.begin() + t * dq);
       }
       return;
+    case ForeignAction::kDefault:  // each reader resolves it (ResolveAction) when it opens
+      throw std::logic_error(where + ": the default action was not resolved");
     case ForeignAction::kCommand:
       if (command_dim <= 0 || static_cast<int64_t>(command.size()) != n * command_dim)
         throw std::runtime_error(where + ": no command actions for --action command (" +
@@ -256,8 +278,8 @@ std::vector<std::string> Members(const dataset::hdf5::File& f, const std::string
   return names;
 }
 
-void AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int64_t frames,
-                  int size, dataset::CameraFrames* cam) {
+bool AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int64_t frames,
+                  const ForeignOptions& o, dataset::CameraFrames* cam) {
   namespace h5 = d3p::dataset::hdf5;
   std::vector<int64_t> dims = h5::Dims(f, dataset);
   if (!h5::IsUint8(f, dataset)) h5::Fail(f.path(), dataset, "camera data is not uint8");
@@ -275,6 +297,7 @@ void AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int6
   for (size_t k = 1; k < dims.size(); ++k) row_bytes *= static_cast<size_t>(dims[k]);
   const int64_t block =
       std::max<int64_t>(1, static_cast<int64_t>((64u << 20) / std::max<size_t>(row_bytes, 1)));
+  bool upscaled = false;
   for (int64_t t0 = 0; t0 < frames; t0 += block) {
     const int64_t cnt = std::min(block, frames - t0);
     std::vector<uint8_t> buf = h5::ReadRowsU8(f, dataset, t0, cnt);
@@ -282,13 +305,15 @@ void AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int6
       const std::string where = f.path() + ": " + dataset + "[" + std::to_string(t0 + k) + "]";
       const uint8_t* row = buf.data() + k * row_bytes;
       if (raw) {
-        AppendFrame(row, static_cast<int>(dims[1]), static_cast<int>(dims[2]), size, cam, where);
+        upscaled |=
+            AppendFrame(row, static_cast<int>(dims[1]), static_cast<int>(dims[2]), o, cam, where);
       } else {
         Image im = DecodeImageBytes(row, row_bytes, where);
-        AppendFrame(im.rgb.data(), im.height, im.width, size, cam, where);
+        upscaled |= AppendFrame(im.rgb.data(), im.height, im.width, o, cam, where);
       }
     }
   }
+  return upscaled;
 }
 
 }  // namespace d3p::interop::internal

@@ -4,6 +4,7 @@
 // datasets), and the ForeignFormat entries they register in foreign_formats.cc.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -42,16 +43,24 @@ Image DecodeImageBytes(const uint8_t* data, size_t size, const std::string& wher
 std::vector<float> ReadDepthPng(const std::string& path, double near_m, double far_m, int* height,
                                 int* width);
 
-// Appends one RGB frame to `cam`, resized to size x size (size 0 keeps the source size):
+// The output side of a height x width source under `o` (OutputSide of interop/image.h: 0 keeps
+// the source size, which a source no larger than o.image_size does unless o.upscale).
+int OutputSide(const ForeignOptions& o, int height, int width);
+// Appends one RGB frame to `cam`, resized to OutputSide(o, height, width) square:
 // cv::INTER_AREA when shrinking both sides, cv::INTER_LINEAR otherwise. The first frame sets
-// the camera's size; `where` names the frame in errors.
-void AppendFrame(const uint8_t* rgb, int height, int width, int size, dataset::CameraFrames* cam,
-                 const std::string& where);
-// Appends one depth frame (metres, [h, w]) resized with cv::INTER_NEAREST and stored as 24-bit
-// micrometres in the three channels, R the high byte: metres = (65536 R + 256 G + B) * 1e-6.
-// Values outside [0, 16.777215] m are clamped and counted in *clamped.
-void AppendDepth(const std::vector<float>& metres, int height, int width, int size,
+// the camera's size; `where` names the frame in errors. Returns true when it upscaled.
+bool AppendFrame(const uint8_t* rgb, int height, int width, const ForeignOptions& o,
+                 dataset::CameraFrames* cam, const std::string& where);
+// Appends one depth frame (metres, [h, w]) resized (as AppendFrame) with cv::INTER_NEAREST and
+// stored as 24-bit micrometres in the three channels, R the high byte: metres = (65536 R + 256 G
+// + B) * 1e-6. Values outside [0, 16.777215] m are clamped and counted in *clamped.
+void AppendDepth(const std::vector<float>& metres, int height, int width, const ForeignOptions& o,
                  dataset::CameraFrames* cam, int64_t* clamped);
+// The issue that says camera `camera` of `input` was upscaled from height x width (0 x 0:
+// not said) to side (an explicit --image-size asked for it), added to `issues` once per source:
+// `noted` is the source's flag.
+void NoteUpscale(const std::string& input, const std::string& camera, int height, int width,
+                 int side, std::atomic<bool>* noted, std::vector<ForeignIssue>* issues);
 
 // Fills e->action from e->qpos (observed / next) or from `command` ([T, command_dim], the
 // file's own actions). Throws std::runtime_error naming `where` when command is needed but
@@ -80,7 +89,8 @@ std::vector<std::string> Members(const dataset::hdf5::File& f, const std::string
 // row zero-padded to L (ACT++ / mobile-ALOHA `compress`; decoded as their loader does, the
 // padding ignored by the decoder). Reads blocks of rows of at most ~64 MB under the HDF5 lock
 // and decodes them outside it. Throws std::runtime_error "FILE: DATASET[: ROW]: problem".
-void AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int64_t frames,
-                  int size, dataset::CameraFrames* cam);
+// Returns true when it upscaled a frame.
+bool AppendCamera(const dataset::hdf5::File& f, const std::string& dataset, int64_t frames,
+                  const ForeignOptions& o, dataset::CameraFrames* cam);
 
 }  // namespace d3p::interop::internal

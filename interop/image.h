@@ -36,6 +36,14 @@ bool JpegSize(const uint8_t* data, size_t size, int* width, int* height);
 // Width and height of a PNG from its IHDR chunk; false if it is not a PNG with one.
 bool PngSize(const uint8_t* data, size_t size, int64_t* width, int64_t* height);
 
+// The side a square resize to `size` gives a height x width image: 0 (keep the source size)
+// when size is 0, or when the image is no larger than size on both sides and `upscale` is false
+// (d3p never upscales by default: 4x the storage, no information); else size.
+inline int OutputSide(int size, bool upscale, int height, int width) {
+  if (size <= 0 || (!upscale && height <= size && width <= size)) return 0;
+  return size;
+}
+
 // The largest compressed image (JPEG, PNG) d3p decodes: kMaxImageSide pixels per side and
 // kMaxImagePixels in all (an 8K frame is 33 MP). Checked on the declared size in the file's
 // header before anything is decoded, so a 1 MB PNG declaring 20000 x 20000 is refused instead of

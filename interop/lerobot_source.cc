@@ -1,14 +1,16 @@
 // LeRobot datasets (v3.0 and v2.1 folders), read through d3p::interop (interop/interop.h):
 // one d3p episode per LeRobot episode, in episode_index order, at the dataset's fps.
 //
-// qpos: the `observation.state` feature (--joints KEY names another). Actions: observed / next
-// state, or `command` = the `action` feature (--action-topic KEY names another). Cameras:
+// qpos: the `observation.state` feature (--joints KEY names another). Actions: the `action`
+// feature (--action-topic KEY names another) by default and with `command`; observed / next
+// state when asked. Cameras:
 // --camera NAME=KEY (KEY a feature key, or the suffix after observation.images.); default every
 // observation.images.* video feature named by its suffix. Tasks go into each episode's source
 // string (" [task: ...]"), `next.success` into the episode's success, and info.json splits that
 // do not cover every episode into the dataset's splits.
 #include <sys/stat.h>
 
+#include <atomic>
 #include <memory>
 #include <stdexcept>
 
@@ -62,6 +64,7 @@ class LeRobotSource : public ForeignSource {
       }
     }
     reader_ = std::make_unique<interop::LeRobotReader>(path, ro);
+    options_.action = ResolveAction(o.action, recorded_action());  // the reader requires it
   }
 
   std::vector<ForeignEpisodeRef> List() override {
@@ -81,21 +84,22 @@ class LeRobotSource : public ForeignSource {
 
   dataset::Episode Read(const ForeignEpisodeRef& ref, std::vector<ForeignStream>* streams,
                         std::vector<ForeignIssue>* issues) override {
-    (void)issues;
     dataset::Episode e = reader_->ReadEpisode(std::stoul(ref.key));
     std::vector<float> command = std::move(e.action);
     const int command_dim = e.action_dim;
     e.action.clear();
     e.action_dim = 0;
     FillActions(options_.action, command, command_dim, &e, ref.label + ": " + action_key_);
-    const int size = options_.image_size;
     for (dataset::CameraFrames& cam : e.cameras) {
+      const int size = OutputSide(options_, cam.height, cam.width);
       if (size == 0 || (size == cam.height && size == cam.width)) continue;
+      if (size > cam.height || size > cam.width)
+        NoteUpscale(path_, cam.name, cam.height, cam.width, size, &noted_upscale_, issues);
       dataset::CameraFrames out;
       out.name = cam.name;
       const size_t frame = static_cast<size_t>(cam.height) * cam.width * 3;
       for (int64_t t = 0; t < e.num_frames; ++t)
-        AppendFrame(cam.pixels.data() + frame * t, cam.height, cam.width, size, &out,
+        AppendFrame(cam.pixels.data() + frame * t, cam.height, cam.width, options_, &out,
                     ref.label + ": " + cam.name + ": frame " + std::to_string(t));
       cam = std::move(out);
     }
@@ -106,12 +110,14 @@ class LeRobotSource : public ForeignSource {
   double fps() const override { return reader_->info().fps; }
   std::vector<std::string> joint_names() const override { return reader_->info().state_names; }
   std::string action_kind() const override { return "lerobot:" + action_key_; }
+  std::string recorded_action() const override { return "lerobot:" + action_key_; }
 
  private:
   std::string path_;
   ForeignOptions options_;
   std::string action_key_;
   std::unique_ptr<interop::LeRobotReader> reader_;
+  std::atomic<bool> noted_upscale_{false};
 };
 
 }  // namespace

@@ -4,11 +4,13 @@
 // or single-episode folder (also PerAct's all_variations/episodes).
 //
 // qpos: the Observation attributes named by --joints, concatenated (default
-// joint_positions,gripper_open, the D3P authors' 8-d vector). Actions: observed / next state,
-// or `command` = misc['joint_position_action'] (7 joint targets + gripper) recorded with
-// observation t+1, i.e. the target commanded after observing t; the last frame repeats it.
-// Cameras: --camera NAME=FOLDER (e.g. front=front_rgb); default every *_rgb folder (and every
+// joint_positions,gripper_open, the D3P authors' 8-d vector). Actions:
+// misc['joint_position_action'] (7 joint targets + gripper) recorded with observation t+1, i.e. the
+// target commanded after observing t (the last frame repeats it), by default when the first episode
+// records it and with `command`; observed / next state when asked or when it does not. Cameras:
+// --camera NAME=FOLDER (e.g. front=front_rgb); default every *_rgb folder (and every
 // *_depth folder with --depth). Depth PNGs are decoded with misc['<cam>_camera_near/far'].
+#include <atomic>
 #include <filesystem>
 #include <stdexcept>
 
@@ -152,11 +154,15 @@ class RlbenchSource : public ForeignSource {
         for (const std::string& f : fields_)
           for (std::string& n : FieldNames(f, Field(*obs[0], f, 0, pkl).size()))
             joint_names_.push_back(std::move(n));
+        const Value* misc = pickle::Attr(*obs[std::min<size_t>(1, obs.size() - 1)], "misc");
+        const Value* a = misc ? pickle::Item(*misc, "joint_position_action") : nullptr;
+        if (a && a->kind != Kind::kNone) recorded_ = "misc['joint_position_action']";
         break;
       } catch (const std::exception&) {
         joint_names_.clear();
       }
     }
+    options_.action = ResolveAction(options_.action, recorded_);
     return refs;
   }
 
@@ -233,10 +239,11 @@ class RlbenchSource : public ForeignSource {
           int h = 0, w = 0;
           std::vector<float> m = ReadDepthPng(png, pickle::AsDouble(*nv, cam_key + "_near"),
                                               pickle::AsDouble(*fv, cam_key + "_far"), &h, &w);
-          AppendDepth(m, h, w, options_.image_size, &cam, &clamped);
+          AppendDepth(m, h, w, options_, &cam, &clamped);
         } else {
           Image im = ReadColorFile(png);
-          AppendFrame(im.rgb.data(), im.height, im.width, options_.image_size, &cam, png);
+          if (AppendFrame(im.rgb.data(), im.height, im.width, options_, &cam, png))
+            NoteUpscale(root_, name, im.height, im.width, cam.height, &noted_upscale_, issues);
         }
       }
       if (clamped)
@@ -250,6 +257,7 @@ class RlbenchSource : public ForeignSource {
   }
 
   std::vector<std::string> joint_names() const override { return joint_names_; }
+  std::string recorded_action() const override { return recorded_; }
 
  private:
   void ResolveCameras(const std::string& first_episode) {
@@ -279,6 +287,8 @@ class RlbenchSource : public ForeignSource {
   std::vector<std::string> fields_;
   std::vector<std::pair<std::string, std::string>> cameras_;
   std::vector<std::string> joint_names_;
+  std::string recorded_;  // the first readable episode records joint_position_action
+  std::atomic<bool> noted_upscale_{false};
 };
 
 }  // namespace

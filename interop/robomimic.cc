@@ -2,14 +2,16 @@
 // (JSON), /mask/<filter key> (demo names). One file holds many demos (natural order).
 //
 // qpos: the obs keys named by --joints, concatenated (default robot0_joint_pos +
-// robot0_gripper_qpos). Actions: observed / next state, or `command` = the file's `actions`
-// (robosuite controller inputs, usually OSC_POSE deltas; action_kind says which).
+// robot0_gripper_qpos). Actions: the file's `actions` by default and with `command`
+// (robosuite controller inputs, usually OSC_POSE deltas; action_kind says which); observed /
+// next state when asked.
 // Cameras: --camera NAME=OBS_KEY (e.g. agentview=agentview_image); default every uint8
 // [T, H, W, 3] obs key. Filter keys become dataset splits (`valid` is renamed `val`); keys that
 // overlap an earlier split (train, valid first, then natural order) are reported and dropped,
 // because a d3p episode belongs to at most one split. fps: env_args control_freq if recorded,
 // else --rate.
 #include <algorithm>
+#include <atomic>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
@@ -37,7 +39,9 @@ bool Detect(const std::string& path) {
 class RobomimicSource : public ForeignSource {
  public:
   RobomimicSource(const std::string& path, const ForeignOptions& o)
-      : path_(path), options_(o), file_(h5::OpenFile(path)) {}
+      : path_(path), options_(o), file_(h5::OpenFile(path)) {
+    options_.action = ResolveAction(o.action, recorded_action());  // every demo has actions
+  }
 
   std::vector<ForeignEpisodeRef> List() override {
     using namespace h5;  // NOLINT: the HDF5 layer's helpers
@@ -139,7 +143,8 @@ class RobomimicSource : public ForeignSource {
     for (const auto& [name, src] : cameras_) {
       dataset::CameraFrames cam;
       cam.name = name;
-      AppendCamera(file_, g + "/obs/" + src, n, options_.image_size, &cam);
+      if (AppendCamera(file_, g + "/obs/" + src, n, options_, &cam))
+        NoteUpscale(path_, name, 0, 0, cam.height, &noted_upscale_, issues);
       e.cameras.push_back(std::move(cam));
     }
     streams->push_back({g, n, fps_ > 0 ? fps_ : options_.rate_hz});
@@ -149,6 +154,7 @@ class RobomimicSource : public ForeignSource {
   double fps() const override { return fps_; }
   std::vector<std::string> joint_names() const override { return joint_names_; }
   std::string action_kind() const override { return action_kind_; }
+  std::string recorded_action() const override { return "actions"; }
 
  private:
   void ReadEnvArgs() {
@@ -204,6 +210,7 @@ class RobomimicSource : public ForeignSource {
   std::vector<std::string> joint_names_, notes_;
   std::string first_demo_, action_kind_ = "robomimic";
   double fps_ = 0;
+  std::atomic<bool> noted_upscale_{false};
 };
 
 }  // namespace

@@ -4,8 +4,9 @@
 //
 // qpos: the data/ arrays named by --joints, concatenated (default `state`; else robot0_eef_pos
 // followed by whichever of robot0_eef_rot_axis_angle, robot0_eef_quat, robot0_gripper_width,
-// robot0_gripper_qpos exist; else robot_eef_pose). Actions: observed / next state, or
-// `command` = data/action (--action-topic KEY names another array). Cameras: --camera
+// robot0_gripper_qpos exist; else robot_eef_pose). Actions: data/action
+// (--action-topic KEY names another array) by default when the store has it, and with `command`;
+// observed / next state when asked or when it has none. Cameras: --camera
 // NAME=KEY; default every data/ array shaped [N, H, W, 3]. fps: none is stored, so --rate
 // (default 10 Hz, pusht's rate), recorded in the provenance's options.
 #include <sys/stat.h>
@@ -110,7 +111,13 @@ class ZarrSource : public ForeignSource {
           joint_names_.push_back(k + "[" + std::to_string(i) + "]");
       }
     }
-    // action array (--action command)
+    // action array: read by default when the store has one, and with --action command (naming
+    // one with --action-topic asks for it)
+    const std::string recorded = options_.action_key.empty() ? "action" : options_.action_key;
+    if (has(recorded)) recorded_ = "data/" + recorded;
+    if (options_.action == ForeignAction::kDefault && !options_.action_key.empty())
+      options_.action = ForeignAction::kCommand;
+    options_.action = ResolveAction(options_.action, recorded_);
     if (options_.action == ForeignAction::kCommand) {
       action_key_ = options_.action_key.empty() ? "action" : options_.action_key;
       if (!has(action_key_))
@@ -209,14 +216,15 @@ class ZarrSource : public ForeignSource {
       const size_t frame = static_cast<size_t>(h) * w * 3;
       dataset::CameraFrames cam;
       cam.name = name;
-      const int size = options_.image_size;
+      const int size = OutputSide(options_, h, w);
       if (size == 0 || (size == h && size == w)) {  // the stored size: no resize, no copy
         cam.height = h;
         cam.width = w;
         cam.pixels = std::move(px);
       } else {
+        if (size > h || size > w) NoteUpscale(path_, name, h, w, size, &noted_upscale_, issues);
         for (int64_t t = 0; t < n; ++t)
-          AppendFrame(px.data() + t * frame, h, w, size, &cam,
+          AppendFrame(px.data() + t * frame, h, w, options_, &cam,
                       path_ + ": data/" + src + ": row " + std::to_string(s + t));
       }
       e.cameras.push_back(std::move(cam));
@@ -229,6 +237,7 @@ class ZarrSource : public ForeignSource {
   std::string action_kind() const override {
     return action_key_.empty() ? "" : "replay_buffer:" + action_key_;
   }
+  std::string recorded_action() const override { return recorded_; }
 
  private:
   const zarr::Array& Open(const std::string& key) {
@@ -279,6 +288,8 @@ class ZarrSource : public ForeignSource {
   std::vector<int64_t> ends_;
   std::vector<std::string> names_, keys_, joint_names_, notes_;
   std::string action_key_;
+  std::string recorded_;  // "data/action" when the store records actions
+  std::atomic<bool> noted_upscale_{false};
   std::vector<std::pair<std::string, std::string>> cameras_;
   std::map<std::string, std::unique_ptr<zarr::Array>> arrays_;
 };

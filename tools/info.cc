@@ -1,6 +1,8 @@
 // d3p info FILE [--json]: what a dataset holds.
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
 
 #include "tools/cli.h"
 
@@ -16,6 +18,15 @@ void PrintStatsTable(const char* stream, const dataset::Stats& s,
     std::printf("  %-6s %-14s %10.4f %10.4f %10.4f %10.4f %10.4f %10.4f\n", "", name.c_str(),
                 s.p02[d], s.p98[d], s.min[d], s.max[d], s.mean[d], s.std[d]);
   }
+}
+
+// "; NOTE" from the provenance's action record (d3p ingest of an input that records its own
+// actions: which convention the rows follow, and whether those actions were used), else "".
+std::string ActionNote(const std::string& provenance_json) {
+  const nlohmann::json p = nlohmann::json::parse(provenance_json, nullptr, false);
+  if (!p.is_object() || !p.contains("action") || !p["action"].is_object()) return "";
+  const nlohmann::json& note = p["action"].value("note", nlohmann::json());
+  return note.is_string() ? "; " + note.get<std::string>() : "";
 }
 
 void PrintInfo(const dataset::DatasetInfo& i) {
@@ -34,7 +45,8 @@ void PrintInfo(const dataset::DatasetInfo& i) {
   std::string joints;
   for (const auto& n : i.joint_names) joints += (joints.empty() ? "" : " ") + n;
   std::printf("  qpos        %d dims  %s\n", i.qpos_dim, joints.c_str());
-  std::printf("  action      %d dims  (%s)\n", i.action_dim, i.action_kind.c_str());
+  std::printf("  action      %d dims  (%s%s)\n", i.action_dim, i.action_kind.c_str(),
+              ActionNote(i.provenance_json).c_str());
   int64_t ok = 0, bad = 0;
   for (const auto& e : i.episodes) {
     ok += e.success == 1;

@@ -93,6 +93,7 @@ void PrintIngestReport(const IngestOpts& o, const ingest::IngestReport& report) 
   for (const ingest::Issue& i : report.issues)
     std::cerr << "warning: " << i.input << (i.where.empty() ? "" : ": " + i.where) << ": "
               << i.message << "\n";
+  for (const std::string& n : report.notes) std::cerr << "note: " << n << "\n";
   if (o.json) {
     std::cout << ingest::ReportJson(report) << "\n";
   } else if (!report.wrote) {

@@ -19,13 +19,16 @@ void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f, 
                   "x,y: finger joints summed into one gripper value");
   cmd->add_option("--gripper", in->mapping.gripper, "gripper topic (instead of --gripper-joints)");
   cmd->add_option("--action", f->action,
-                  sim_sources ? "observed (a_t = q_t, the D3P authors' convention), next "
-                                "(a_t = q_t+1), or command (--action-topic for recordings; the "
-                                "file's actions for sim formats)"
-                              : "observed (a_t = q_t, the D3P authors' convention), next "
-                                "(a_t = q_t+1), or command (--action-topic)")
-      ->default_val("observed")
-      ->check(CLI::IsMember({"observed", "next", "command"}));
+                  sim_sources
+                      ? "default (the input's own recorded actions where it has them: LeRobot, "
+                        "zarr, robomimic, ALOHA, RLBench, D3P HDF5; else observed, as for "
+                        "recordings), observed (a_t = q_t, the D3P authors' convention), next "
+                        "(a_t = q_t+1), or command (--action-topic for recordings; the file's "
+                        "actions for the other formats)"
+                      : "default (= observed for recordings), observed (a_t = q_t, the D3P "
+                        "authors' convention), next (a_t = q_t+1), or command (--action-topic)")
+      ->default_val("default")
+      ->check(CLI::IsMember({"default", "observed", "next", "command"}));
   cmd->add_option("--action-topic", in->mapping.action_topic,
                   "command topic for --action command (zarr: the action array, default action)");
   cmd->add_option("--rate", in->rate_hz, "control clock of the dataset, Hz")->default_val(10.0);
@@ -42,7 +45,10 @@ void AddMappingFlags(CLI::App* cmd, ingest::IngestOptions* in, MappingFlags* f, 
   cmd->add_option("--crop", f->crop, "center: crop the centre square before resizing, or none")
       ->default_val("none")
       ->check(CLI::IsMember({"center", "none"}));
-  cmd->add_option("--image-size", in->image_size, "square output side in pixels; 0 keeps size")
+  cmd->add_option("--image-size", in->image_size,
+                  "square output side in pixels; 0 keeps the size. By default (128) a source "
+                  "no larger than 128 on both sides keeps its size (never upscaled, a note "
+                  "says so); given explicitly, N resizes every source to N, up too")
       ->default_val(128);
   cmd->add_option("--horizon", in->writer.horizon, "window offset h (frames)")->default_val(4);
   cmd->add_option("--chunk", in->writer.chunk, "action chunk length l")->default_val(16);
@@ -66,9 +72,11 @@ void ApplyMappingFlags(const CLI::App& cmd, MappingFlags* f, ingest::IngestOptio
   if (cmd.count("--joint-names")) in->mapping.joint_names = base::SplitList(f->joint_names);
   if (cmd.count("--gripper-joints"))
     in->mapping.gripper_joints = base::SplitList(f->gripper_joints);
-  in->mapping.action = f->action == "observed" ? ingest::ActionSource::kObservedState
-                       : f->action == "next"   ? ingest::ActionSource::kNextState
-                                               : ingest::ActionSource::kCommandTopic;
+  if (cmd.count("--image-size")) in->upscale = true;  // asked for by name: resize up too
+  in->mapping.action = f->action == "default"    ? ingest::ActionSource::kDefault
+                       : f->action == "observed" ? ingest::ActionSource::kObservedState
+                       : f->action == "next"     ? ingest::ActionSource::kNextState
+                                                 : ingest::ActionSource::kCommandTopic;
   in->use_header_stamps = f->stamps == "header";
   in->writer.pad_mode = dataset::ParsePadMode(f->pad);
 }

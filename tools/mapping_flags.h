@@ -15,8 +15,8 @@ namespace d3p::tools {
 // Flag values that need parsing after CLI11 is done.
 struct MappingFlags {
   std::vector<std::string> cameras;  // NAME=TOPIC
-  std::string joint_names, gripper_joints, action = "observed", stamps = "header",
-                                           pad = "zero_mask", map, crop = "none";
+  std::string joint_names, gripper_joints, action = "default", stamps = "header", pad = "zero_mask",
+                                           map, crop = "none";
 };
 
 // Adds --camera, --joints, --joint-names, --gripper-joints, --gripper, --action,

@@ -26,4 +26,31 @@ with h5py.File(sys.argv[1], "r") as f:
     q, a = f["frames/qpos"][:], f["frames/action"][:]
     assert np.array_equal(a[:11], q[1:12]) and np.array_equal(a[11], q[11]), "next-state actions"
 PY
+# Issue 33 items 15 and 16: the defaults (no --action, --image-size 128) keep the recorded
+# `action` feature and the 64 px cameras, and say so (d3p info, the note on stderr); an explicit
+# --action observed gives a_t = q_t and says the recorded actions were not used; an explicit
+# --image-size 128 upscales, with a warning.
+fail() { echo "FAIL lerobot_foreign: $*"; exit 1; }
+"$d3p" ingest "$work/v3.0" -o "$work/default.h5" >/dev/null 2>"$work/default.err"
+$py "$src/lerobot_fixture.py" check "$work/v3.0-work" "$work/default.h5"
+grep -q "^note: .*top 64x64, wrist 64x80 kept at their source size" "$work/default.err" \
+  || fail "no note about the kept size: $(cat "$work/default.err")"
+"$d3p" info "$work/default.h5" | grep -q "^  action .*(lerobot:action; the source's recorded actions, the default" \
+  || fail "d3p info: $("$d3p" info "$work/default.h5" | grep '^  action')"
+"$d3p" ingest "$work/v3.0" -o "$work/observed.h5" --action observed >/dev/null 2>&1
+"$d3p" info "$work/observed.h5" | grep -q "^  action .*a_t = q_t (--action observed); the source's recorded actions (lerobot:action) were not used" \
+  || fail "d3p info: $("$d3p" info "$work/observed.h5" | grep '^  action')"
+"$d3p" ingest "$work/v3.0" -o "$work/up.h5" --image-size 128 >/dev/null 2>"$work/up.err"
+grep -q "^warning: .*upscaled from 64x64 to 128x128" "$work/up.err" || fail "no upscale warning: $(cat "$work/up.err")"
+$py - "$work/observed.h5" "$work/up.h5" "$work/v3.0-work/expected.npz" <<'PY'
+import sys, h5py, numpy as np
+x = np.load(sys.argv[3])
+with h5py.File(sys.argv[1], "r") as f:
+    q, a = f["frames/qpos"][:], f["frames/action"][:]
+    assert np.array_equal(a, q), "--action observed: a_t = q_t"
+    assert not np.array_equal(a, x["action"]), "observed rows are not the recorded actions"
+with h5py.File(sys.argv[2], "r") as f:
+    assert f["frames/images/top"].shape[1:] == (128, 128, 3), f["frames/images/top"].shape
+    assert np.array_equal(f["frames/action"][:].view(np.uint32), x["action"].view(np.uint32))
+PY
 echo "lerobot_foreign: ok"

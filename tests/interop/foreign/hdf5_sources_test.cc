@@ -26,6 +26,7 @@ TEST(Robomimic, DemosSplitsRateAndActions) {
                                     std::tuple{48, ActionSource::kNextState, "next"}}) {
     std::string out = dir / (std::string(name) + ".h5");
     IngestOptions o = Options(in, out, size);
+    o.upscale = true;  // --image-size given: 48 resizes the 30x36 cameras up
     o.mapping.action = action;
     o.jobs = 2;
     IngestReport r = Ingest(o);

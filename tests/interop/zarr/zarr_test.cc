@@ -66,6 +66,53 @@ TEST(Zarr, RobomimicKeysAndActionConventions) {
                  "keypoint,state", "keypoint,state");
 }
 
+// Issue 33 items 15 and 16: with the defaults (no --action, --image-size 128) a store's own
+// data/action are the dataset's actions, and its 12 px cameras keep their size, both said in
+// the provenance and the report; --action observed still gives a_t = q_t, and says the recorded
+// actions were not used; an explicit size upscales, with an issue saying so.
+TEST(Zarr, DefaultsKeepTheRecordedActionsAndTheSourceSize) {
+  TempDir dir;
+  std::string in = dir / "replay.zarr", out = dir / "out.h5";
+  ASSERT_EQ(Fixture("write blosc_lz4_shuffle " + in), 0);
+  IngestOptions o;  // d3p ingest IN -o OUT
+  o.inputs = {in};
+  o.output = out;
+  IngestReport r = Ingest(o);
+  EXPECT_EQ(Fixture("check " + out + " " + in + " command state"), 0);  // zarr + h5py judge
+  dataset::DatasetInfo info = dataset::ReadInfo(out);
+  EXPECT_EQ(info.action_kind, "replay_buffer:action");
+  ASSERT_FALSE(info.cameras.empty());
+  EXPECT_EQ(info.cameras[0].height, kStoredSize);
+  const std::string& p = info.provenance_json;
+  EXPECT_NE(p.find("\"action\":{\"note\":\"the source's recorded actions, the default"),
+            std::string::npos)
+      << p;
+  EXPECT_NE(p.find("\"recorded\":\"data/action\""), std::string::npos) << p;
+  EXPECT_NE(p.find("\"options\":{\"action\":\"command\""), std::string::npos) << p;
+  EXPECT_NE(p.find("\"kept_source_size\""), std::string::npos) << p;
+  ASSERT_EQ(r.notes.size(), 1u);
+  EXPECT_NE(r.notes[0].find("12x12 kept at"), std::string::npos) << r.notes[0];
+  EXPECT_NE(r.notes[0].find("never upscaled"), std::string::npos) << r.notes[0];
+
+  o.mapping.action = ActionSource::kObservedState;  // --action observed, asked for
+  Ingest(o);
+  EXPECT_EQ(Fixture("check " + out + " " + in + " observed state"), 0);
+  info = dataset::ReadInfo(out);
+  EXPECT_NE(info.provenance_json.find("(data/action) were not used"), std::string::npos)
+      << info.provenance_json;
+
+  o.mapping.action = ActionSource::kDefault;
+  o.image_size = 24;
+  o.upscale = true;  // --image-size 24 given
+  r = Ingest(o);
+  info = dataset::ReadInfo(out);
+  EXPECT_EQ(info.cameras[0].height, 24);
+  EXPECT_TRUE(r.notes.empty());
+  bool said = false;
+  for (const Issue& i : r.issues) said |= i.message.find("upscaled from 12x12 to 24x24") == 0;
+  EXPECT_TRUE(said) << "no issue says the cameras were upscaled";
+}
+
 TEST(Zarr, CameraMappingRateAndProvenance) {
   TempDir dir;
   std::string in = dir / "replay.zarr", out = dir / "out.h5";
