@@ -1,7 +1,8 @@
 # libFuzzer targets (clang only) for the recording parsers: MCAP, ROS 1 bag records, CDR
 # messages, rosbag2 .db3 images; the pickle reader of RLBench demos; d3p's PNG decoder; the zarr
 # replay-buffer parsers (.zarray, chunk codecs, zip central directory); the parquet reader
-# (interop/: thrift footer, pages, levels, codecs); the MP4 reader (interop/video*.cc, FFmpeg).
+# (interop/: thrift footer, pages, levels, codecs); the MP4 reader (interop/video*.cc, FFmpeg);
+# the LeRobot reader's meta/ files (info.json, the episode and task tables).
 #
 # Two ways in:
 #  - `make test` / any normal build: the root CMakeLists (D3P_FUZZ_IN_CI, ON when clang with
@@ -72,11 +73,20 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_include_directories(d3p_fuzz_video PUBLIC ${D3P_ROOT})
   target_link_libraries(d3p_fuzz_video PRIVATE PkgConfig::FFMPEG Threads::Threads)
   set(D3P_FUZZ_VIDEO d3p_fuzz_video)
+  # The LeRobot reader's metadata (interop/lerobot_read.cc) over the parquet and video libraries.
+  add_library(d3p_fuzz_lerobot STATIC ${I}/lerobot_read.cc ${I}/lerobot_util.cc
+              ${I}/natural_order.cc)
+  target_compile_options(d3p_fuzz_lerobot PRIVATE ${D3P_FUZZ_FLAGS})
+  target_include_directories(d3p_fuzz_lerobot PUBLIC ${D3P_ROOT})
+  target_link_libraries(d3p_fuzz_lerobot PRIVATE d3p_fuzz_parquet d3p_fuzz_video
+                        nlohmann_json::nlohmann_json)
+  set(D3P_FUZZ_LEROBOT d3p_fuzz_lerobot d3p_fuzz_parquet d3p_fuzz_video)
 else()
   set(D3P_FUZZ_FLAGS)
   set(D3P_FUZZ_PARSERS d3p::ingest)
   set(D3P_FUZZ_PARQUET d3p::interop)
   set(D3P_FUZZ_VIDEO d3p::interop)
+  set(D3P_FUZZ_LEROBOT d3p::interop)
   set(D3P_ROOT ${PROJECT_SOURCE_DIR})
 endif()
 
@@ -93,9 +103,9 @@ foreach(t mcap ros1 cdr db3 pickle png zarr)
   set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz)
 endforeach()
 
-# The parquet reader and the MP4 (video) reader: their own libraries (interop/ is not among the
-# ingest parsers).
-foreach(t parquet mp4)
+# The parquet reader, the MP4 (video) reader and the LeRobot metadata: their own libraries
+# (interop/ is not among the ingest parsers).
+foreach(t parquet mp4 lerobot_meta)
   add_executable(fuzz_${t} fuzz_${t}.cc)
   target_compile_options(fuzz_${t} PRIVATE ${D3P_FUZZ_FLAGS})
   target_include_directories(fuzz_${t} PRIVATE ${D3P_ROOT})
@@ -106,3 +116,4 @@ foreach(t parquet mp4)
 endforeach()
 target_link_libraries(fuzz_parquet PRIVATE ${D3P_FUZZ_PARQUET} -fsanitize=fuzzer,address)
 target_link_libraries(fuzz_mp4 PRIVATE ${D3P_FUZZ_VIDEO} -fsanitize=fuzzer,address)
+target_link_libraries(fuzz_lerobot_meta PRIVATE ${D3P_FUZZ_LEROBOT} -fsanitize=fuzzer,address)

@@ -41,7 +41,7 @@ if(D3P_FUZZ_OK)
     BUILD_ALWAYS ON  # the sources live in ingest/ and interop/: let the inner build decide what is stale
     USES_TERMINAL_BUILD OFF)
   if(D3P_BUILD_TESTS)
-    foreach(t mcap ros1 cdr db3 pickle png zarr parquet mp4)
+    foreach(t mcap ros1 cdr db3 pickle png zarr parquet mp4 lerobot_meta)
       add_test(NAME fuzz_${t}
                COMMAND bash -c "rm -rf scratch_${t} && mkdir -p scratch_${t} && exec ${_fuzz_bin}/bin/fuzz_${t} -max_total_time=${D3P_FUZZ_SECONDS} -rss_limit_mb=2560 -timeout=30 -artifact_prefix=crash_${t}- scratch_${t} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${t}"
                WORKING_DIRECTORY ${_fuzz_bin})

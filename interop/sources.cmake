@@ -3,7 +3,7 @@ file(GLOB _parquet CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/parquet*.cc ${CMA
 file(GLOB _video CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/video*.cc)
 file(GLOB _lerobot CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/lerobot*.cc)
 # The foreign episode sources (interop/foreign.h) and the RLBench writer.
-set(_foreign foreign_formats.cc foreign_common.cc episode_files.cc aloha.cc d3p_hdf5.cc
+set(_foreign foreign_formats.cc foreign_common.cc natural_order.cc episode_files.cc aloha.cc d3p_hdf5.cc
     robomimic.cc rlbench.cc rlbench_write.cc pickle.cc zarr.cc zarr_array.cc zarr_store.cc)
 list(TRANSFORM _foreign PREPEND ${CMAKE_CURRENT_LIST_DIR}/)
 # Byte and image decoding shared with ingest (interop/codec.h, interop/image.h).
