@@ -13,13 +13,18 @@ ActionSource ResolveAction(const IngestOptions& o,
                            const std::vector<std::string>& inputs) {
   if (o.mapping.action != ActionSource::kDefault) return o.mapping.action;
   int with = -1, without = -1;
-  for (size_t i = 0; i < sources.size(); ++i)
-    (sources[i]->recorded_action().empty() ? without : with) = static_cast<int>(i);
+  for (size_t i = 0; i < sources.size(); ++i) {
+    const bool reads =
+        !sources[i]->recorded_action().empty() && sources[i]->default_reads_recorded();
+    (reads ? with : without) = static_cast<int>(i);
+  }
   if (with >= 0 && without >= 0)
     throw std::invalid_argument(
         inputs[with] + ": records its own actions (" + sources[with]->recorded_action() + ") and " +
         inputs[without] +
-        " does not: the default --action would mix the two conventions; give --action command "
+        (sources[without]->recorded_action().empty() ? " does not"
+                                                     : " keeps a_t = q_t by default") +
+        ": the default --action would mix the two conventions; give --action command "
         "(recorded actions only) or --action observed (a_t = q_t for every input)");
   return with >= 0 ? ActionSource::kCommandTopic : ActionSource::kObservedState;
 }
@@ -39,6 +44,14 @@ json ActionRecord(const IngestOptions& o, ActionSource used,
                          (dflt ? "the default for a source that records them"
                                : "as --action command asked")}};
   const bool next = used == ActionSource::kNextState;
+  if (dflt && !next)  // a source whose default keeps the observed state (RLBench)
+    return {{"rows", "observed_state"},
+            {"recorded", recorded},
+            {"recorded_used", false},
+            {"note",
+             "a_t = q_t, the D3P convention for this source (the default); its recorded "
+             "actions (" +
+                 recorded + ") are read with --action command"}};
   return {
       {"rows", next ? "next_state" : "observed_state"},
       {"recorded", recorded},

@@ -88,6 +88,7 @@ class ForeignAdapter : public Source {
   std::vector<std::string> joint_names() const override { return s_->joint_names(); }
   std::string action_kind() const override { return s_->action_kind(); }
   std::string recorded_action() const override { return s_->recorded_action(); }
+  bool default_reads_recorded() const override { return s_->default_reads_recorded(); }
 
  private:
   std::unique_ptr<interop::ForeignSource> s_;

@@ -97,6 +97,8 @@ class Source {
   // "data/action"; "" for none (recordings: a command topic is never assumed). Known once List()
   // returned; ActionSource::kDefault reads them when this is not empty.
   virtual std::string recorded_action() const { return ""; }
+  // Whether --action default reads them (interop::ForeignSource::default_reads_recorded).
+  virtual bool default_reads_recorded() const { return true; }
 };
 
 struct Format {

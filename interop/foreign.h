@@ -95,6 +95,9 @@ class ForeignSource {
   // "data/action", "lerobot:action", "misc['joint_position_action']"; "" when it records none.
   // Known once List() returned. kDefault reads them when this is not empty.
   virtual std::string recorded_action() const { return ""; }
+  // Whether --action default reads those recorded actions (true) or keeps a_t = q_t (false:
+  // RLBench, whose D3P convention is the observed joint positions; d3p_reference.md section 5).
+  virtual bool default_reads_recorded() const { return true; }
 };
 
 // kDefault resolved: kCommand when the input records actions (`recorded` not empty), else

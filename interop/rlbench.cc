@@ -162,7 +162,10 @@ class RlbenchSource : public ForeignSource {
         joint_names_.clear();
       }
     }
-    options_.action = ResolveAction(options_.action, recorded_);
+    // The default keeps D3P's RLBench convention, a_t = q_t (the authors' converter copies the
+    // observed joint positions into actions/jpos: d3p_reference.md section 5); the recorded
+    // joint_position_action is read under --action command.
+    options_.action = ResolveAction(options_.action, std::string());
     return refs;
   }
 
@@ -258,6 +261,7 @@ class RlbenchSource : public ForeignSource {
 
   std::vector<std::string> joint_names() const override { return joint_names_; }
   std::string recorded_action() const override { return recorded_; }
+  bool default_reads_recorded() const override { return false; }
 
  private:
   void ResolveCameras(const std::string& first_episode) {

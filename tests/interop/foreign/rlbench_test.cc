@@ -40,8 +40,9 @@ TEST_F(RlbenchTest, TaskFolderWithDepthMatchesTheInputs) {
   IngestReport r = Ingest(o);
   EXPECT_EQ(r.episodes.size(), 4u);
   EXPECT_EQ(r.skipped, 0);
-  // the default action: the episodes record joint_position_action, so it is theirs
-  EXPECT_EQ(Fixture("check-rlbench " + out + " " + root_ + " 32 command 1"), 0);
+  // the default action: D3P's RLBench convention a_t = q_t, though the episodes record
+  // joint_position_action (read with --action command)
+  EXPECT_EQ(Fixture("check-rlbench " + out + " " + root_ + " 32 observed 1"), 0);
   EXPECT_TRUE(dataset::Validate(out).empty());
 }
 
