@@ -91,6 +91,7 @@ add_subdirectory(sim)
 add_subdirectory(view)  # d3p view: the local web page
 if(D3P_WITH_TORCH)
   add_subdirectory(study)  # d3p study: on train, export and sim
+  add_subdirectory(deploy)  # d3p serve, d3p sim robot: over record/dds.h
 endif()
 add_subdirectory(tools)
 if(D3P_BUILD_TESTS)

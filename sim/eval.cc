@@ -33,7 +33,7 @@ void WriteStrip(const std::string& path,
 
 }  // namespace
 
-EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
+EvalResult Evaluate(const EvalOptions& o, Controller& controller, const EpisodeFn& on_episode) {
   if (o.episodes < 1) throw std::invalid_argument("sim eval: episodes must be >= 1");
   if (o.image_size < 1 || o.image_size > 128)
     throw std::invalid_argument("sim eval: image size must be in 1..128");
@@ -122,6 +122,7 @@ EvalResult Evaluate(const EvalOptions& o, Controller& controller) {
     }
     result.successes += run.success;
     result.runs.push_back(run);
+    if (on_episode) on_episode(i, run);
     if (o.progress) o.progress(i + 1, o.episodes);
   }
   result.episodes = o.episodes;

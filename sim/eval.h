@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -103,6 +104,10 @@ struct EvalResult {
 // task's step cap, the controller's plans are executed step by step. Throws
 // std::invalid_argument for bad options, std::runtime_error when a strip cannot be written;
 // a controller's exception propagates.
-EvalResult Evaluate(const EvalOptions& options, Controller& controller);
+// `on_episode`, when set, is called after each episode with its index and result (`d3p sim
+// robot` publishes it).
+using EpisodeFn = std::function<void(int index, const EvalEpisode& episode)>;
+EvalResult Evaluate(const EvalOptions& options, Controller& controller,
+                    const EpisodeFn& on_episode = {});
 
 }  // namespace d3p::sim

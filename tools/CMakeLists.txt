@@ -19,9 +19,10 @@ target_sources(d3p PRIVATE bench_append.cc)  # d3p bench append
 target_link_libraries(d3p PRIVATE d3p::interop)
 if(D3P_WITH_TORCH)
   target_sources(d3p PRIVATE train.cc distill.cc bench_train.cc sim_eval.cc)
+  target_sources(d3p PRIVATE deploy.cc)  # d3p serve, sim robot
   target_link_libraries(d3p PRIVATE d3p::train)
   target_sources(d3p PRIVATE export.cc infer.cc bench_infer.cc policy_flags.cc)
   target_sources(d3p PRIVATE study.cc)  # d3p study
-  target_link_libraries(d3p PRIVATE d3p::export d3p::study)
+  target_link_libraries(d3p PRIVATE d3p::export d3p::study d3p::deploy)
   target_compile_definitions(d3p PRIVATE D3P_WITH_TORCH=1 D3P_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -40,6 +40,7 @@ void AddDistillCommand(CLI::App& app);    // only with D3P_WITH_TORCH
 void AddExportCommand(CLI::App& app);     // only with D3P_WITH_TORCH
 void AddInferCommand(CLI::App& app);      // only with D3P_WITH_TORCH
 void AddSimEvalCommand(CLI::App& sim);    // `d3p sim eval`, only with D3P_WITH_TORCH
+void AddDeployCommands(CLI::App& app);    // d3p serve, sim robot; only with D3P_WITH_TORCH
 // `d3p bench` subcommands.
 void AddBenchLoaderCommand(CLI::App& bench);
 void AddBenchIngestCommand(CLI::App& bench);

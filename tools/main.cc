@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   d3p::tools::AddExportCommand(app);
   d3p::tools::AddInferCommand(app);
   d3p::tools::AddStudyCommand(app);
+  d3p::tools::AddDeployCommands(app);  // d3p serve, d3p sim robot
 #endif
   try {
     app.parse(argc, argv);

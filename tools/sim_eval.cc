@@ -1,5 +1,7 @@
 // d3p sim eval BUNDLE --task T -n N: the exported policy closed loop on the built-in tasks.
 // study::PolicyController (study/study.h) turns sim observations into export::Policy queries.
+#include "tools/sim_eval.h"
+
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -56,39 +58,49 @@ void BindEvalOptions(CLI::App* cmd, EvalOpts* o) {
   cmd->add_flag("--json", o->json, "print JSON (key success_rate)");
 }
 
+}  // namespace
+
+std::string EvalResultJson(const EvalJsonHead& h, const sim::EvalResult& r, long long queries,
+                           double mean_query_ms) {
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
+  for (const auto& e : r.runs)
+    runs.push_back({{"seed", e.seed},
+                    {"success", e.success},
+                    {"steps", e.steps},
+                    {"progress", e.progress},
+                    {"closest_m", e.closest_m}});
+  auto text_or_null = [](const std::string& s) {
+    return s.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s);
+  };
+  return nlohmann::ordered_json{{"bundle", text_or_null(h.bundle)},
+                                {"baseline", text_or_null(h.baseline)},
+                                {"task", h.task},
+                                {"init", h.init},
+                                {"episodes", r.episodes},
+                                {"successes", r.successes},
+                                {"success_rate", r.success_rate},
+                                {"ci95", {r.ci_low, r.ci_high}},
+                                {"image_size", h.image_size},
+                                {"seconds", r.seconds},
+                                {"queries", queries},
+                                {"mean_query_ms", mean_query_ms},
+                                {"runs", runs},
+                                {"strips", r.strips},
+                                {"traces", r.traces}}
+      .dump(2);
+}
+
+namespace {
+
 // Prints the result as JSON or one summary line (and where the strips went); `policy` is null
 // for a baseline.
 void PrintEvalResult(const EvalOpts& o, const sim::EvalResult& r,
                      const study::PolicyController* policy) {
   const std::string name = o.bundle.empty() ? "baseline " + o.baseline : o.bundle;
   if (o.json) {
-    nlohmann::ordered_json runs = nlohmann::ordered_json::array();
-    for (const auto& e : r.runs)
-      runs.push_back({{"seed", e.seed},
-                      {"success", e.success},
-                      {"steps", e.steps},
-                      {"progress", e.progress},
-                      {"closest_m", e.closest_m}});
-    std::cout << nlohmann::ordered_json{{"bundle", o.bundle.empty()
-                                                       ? nullptr
-                                                       : nlohmann::ordered_json(o.bundle)},
-                                        {"baseline", o.baseline.empty()
-                                                         ? nullptr
-                                                         : nlohmann::ordered_json(o.baseline)},
-                                        {"task", o.eval.task},
-                                        {"init", o.init},
-                                        {"episodes", r.episodes},
-                                        {"successes", r.successes},
-                                        {"success_rate", r.success_rate},
-                                        {"ci95", {r.ci_low, r.ci_high}},
-                                        {"image_size", o.eval.image_size},
-                                        {"seconds", r.seconds},
-                                        {"queries", policy ? policy->queries() : 0},
-                                        {"mean_query_ms", policy ? policy->mean_query_ms() : 0.0},
-                                        {"runs", runs},
-                                        {"strips", r.strips},
-                                        {"traces", r.traces}}
-                     .dump(2)
+    std::cout << EvalResultJson({o.bundle, o.baseline, o.eval.task, o.init, o.eval.image_size}, r,
+                                policy ? policy->queries() : 0,
+                                policy ? policy->mean_query_ms() : 0.0)
               << "\n";
   } else {
     double mean_steps = 0, mean_closest = 0;

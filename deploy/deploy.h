@@ -1,0 +1,103 @@
+// d3p::deploy: a bundle drives a robot over ROS 2 (`d3p serve`), and a built-in sim task runs as
+// a ROS 2 robot (`d3p sim robot`), both over Cyclone DDS through record/dds.h (docs/deploy.md).
+//
+// The sim robot is sim::Evaluate with a controller that publishes each control tick's
+// observation (the task's cameras as sensor_msgs/Image rgb8, /joint_states) and waits for that
+// tick's command (std_msgs/Float64MultiArray, one action row): lockstep, so a serve on the other
+// side reproduces `d3p sim eval` on the same seeds episode for episode. Serve subscribes to the
+// topics of an ingest map file, checks them against the bundle before publishing anything, runs
+// export::Policy on each observation and publishes the executed rows, clamped to the training
+// ranges, gated by an enable topic, stopped when the observation is stale.
+//
+// Input: SimRobotOptions / ServeOptions. Output: sim::EvalResult / ServeReport, DDS samples.
+// Depends on: base, ingest (the map file), record (record/dds.h), export, sim.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "export/policy.h"
+#include "sim/eval.h"
+
+namespace d3p::deploy {
+
+// The default topics (`d3p sim robot --print-map` names them in the map file).
+inline constexpr const char* kJointsTopic = "/joint_states";
+inline constexpr const char* kCommandTopic = "/d3p/command";
+inline constexpr const char* kEpisodeTopic = "/d3p/episode";
+inline constexpr const char* kResultTopic = "/d3p/episode_result";
+// "/camera/<name>/image_raw".
+std::string CameraTopic(const std::string& camera);
+
+struct SimRobotOptions {
+  sim::EvalOptions eval;  // task, episodes, seed, init, image size (strips, traces)
+  int domain_id = -1;     // -1: ROS_DOMAIN_ID, else 0
+  std::string command_topic = kCommandTopic;
+  double wait_s = 60;             // wait this long for a controller (matched topics) at start
+  int subscribers = 1;            // readers each published topic needs before the first tick
+  double command_timeout_s = 60;  // a tick whose command does not come in this long fails
+  const std::atomic<bool>* stop = nullptr;      // set by SIGINT/SIGTERM: stop between ticks
+  std::function<void(const std::string&)> log;  // status lines
+};
+
+// Runs the episodes of `d3p sim eval` with the arm driven over DDS, lockstep: each tick
+// publishes the cameras (stamp = the session's simulated time, rising over episodes), then
+// /joint_states (the task's qpos names and values), and waits for one command row of the task's
+// action size. Each episode begins with "start" and ends with "stop" on /d3p/episode
+// (std_msgs/String, as `d3p record --episode-topic` takes them), then its result as one JSON
+// object {"episode", "seed", "success", "steps", "progress"} on /d3p/episode_result.
+// Throws std::invalid_argument for bad options, std::runtime_error for DDS errors, no
+// controller within wait_s, a command that does not come or has the wrong size, or a stop.
+sim::EvalResult SimRobot(const SimRobotOptions& options);
+
+// The map file (schemas/ingest_map.md keys) for `d3p serve --map` and `d3p record --map`: the
+// task's cameras on CameraTopic, the joints topic and names, the rate, the image size, the
+// episode topic, the command topic as the action topic.
+std::string SimRobotMap(const std::string& task, int image_size,
+                        const std::string& command_topic = kCommandTopic);
+
+struct ServeOptions {
+  std::string bundle;
+  std::string map_file;           // ingest map file: cameras, joints, joint_names, episode
+  export_::PolicyOptions policy;  // seed: as `d3p sim eval --seed` for the same noise
+  std::string command_topic = kCommandTopic;
+  std::string command_type = "float64_multi_array";  // | joint_trajectory
+  // 0: one command per complete observation (every camera and the joints with the same stamp,
+  // as the lockstep sim robot publishes); > 0: commands at this rate (Hz) from the newest
+  // messages.
+  double rate_hz = 0;
+  double max_age_s = 1.0;                     // older observations (by arrival) stop the commands
+  std::string episode_topic = kEpisodeTopic;  // std_msgs/String "start" resets the policy
+  std::string enable_topic;  // std_msgs/Bool; "" = always enabled; else off until true
+  bool dry_run = false;      // compute and log, publish nothing
+  double margin = 0.25;      // clamp to the training 2-98% band widened by this x its width
+  double max_step = 0;       // max change of a command dim per tick (0 = no limit)
+  double wait_s = 60;        // wait this long for the input topics' publishers
+  int domain_id = -1;
+  const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
+  std::function<void(const std::string&)> log;
+};
+
+struct ServeReport {
+  int64_t queries = 0;    // policy queries
+  int64_t ticks = 0;      // commands computed
+  int64_t published = 0;  // commands sent (not dry-run, enabled)
+  int64_t disabled = 0;   // ticks held back by the enable topic
+  int64_t stale = 0;      // ticks stopped by an old or missing observation
+  int64_t clamped = 0;    // command values changed by the clamps (range or step)
+  int64_t episodes = 0;   // episode starts seen
+  double latency_p50_ms = 0, latency_p99_ms = 0;  // observation arrival -> command sent
+  double query_ms_mean = 0;
+};
+
+// Runs until options.stop. Throws std::invalid_argument (one line) when the bundle does not
+// fit the map or the topics (a camera the bundle needs and the map lacks, a publisher of the
+// wrong type, an image of another size or encoding, a joint missing or a qpos of another size)
+// before anything is published; std::runtime_error for DDS errors.
+ServeReport Serve(const ServeOptions& options);
+std::string ServeReportJson(const ServeReport& report);
+
+}  // namespace d3p::deploy

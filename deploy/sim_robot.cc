@@ -1,0 +1,163 @@
+// `d3p sim robot`: sim::Evaluate with a controller that is the far end of a DDS link (lockstep).
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "base/base.h"
+#include "deploy/deploy.h"
+#include "record/dds.h"
+
+namespace d3p::deploy {
+
+namespace {
+
+using record::Message;
+using record::MessageType;
+
+void Say(const std::function<void(const std::string&)>& log, const std::string& line) {
+  if (log) log(line);
+}
+
+// Each Plan() publishes the observation of one tick and returns the one command row that
+// answers it.
+class DdsController : public sim::Controller {
+ public:
+  DdsController(const SimRobotOptions& o, const sim::TaskSpec& spec)
+      : o_(o), spec_(spec), node_(o.domain_id) {
+    for (const std::string& c : spec.cameras)
+      cameras_.push_back(node_.AddWriter(CameraTopic(c), MessageType::kImage));
+    joints_ = node_.AddWriter(kJointsTopic, MessageType::kJointState);
+    episode_ = node_.AddWriter(kEpisodeTopic, MessageType::kString);
+    result_ = node_.AddWriter(kResultTopic, MessageType::kString);
+    command_ = node_.AddReader(o.command_topic, MessageType::kFloat64MultiArray);
+    period_ns_ = static_cast<int64_t>(1e9 / spec.control_hz + 0.5);
+    WaitForController();
+  }
+
+  void Reset() override {
+    Message m;
+    m.text = "start";
+    node_.Write(episode_, m);
+  }
+
+  std::vector<std::vector<float>> Plan(const sim::Observation& obs) override {
+    Message m;
+    m.stamp_ns = tick_ * period_ns_;
+    m.encoding = "rgb8";
+    for (size_t c = 0; c < cameras_.size(); ++c) {
+      m.frame_id = spec_.cameras[c];
+      m.height = m.width = static_cast<uint32_t>(o_.eval.image_size);
+      m.data = obs.images[c];
+      node_.Write(cameras_[c], m);
+    }
+    Message j;
+    j.stamp_ns = m.stamp_ns;
+    j.names = spec_.qpos_names;
+    j.values.assign(obs.qpos.begin(), obs.qpos.end());
+    for (size_t k = 0; k < obs.joint_velocities.size() && k < j.names.size(); ++k)
+      j.velocity.push_back(obs.joint_velocities[k]);
+    j.velocity.resize(j.names.size(), 0.0);
+    node_.Write(joints_, j);
+    ++tick_;
+    return {WaitCommand()};
+  }
+
+  void EpisodeDone(int index, const sim::EvalEpisode& e) {
+    Message m;
+    m.text = "stop";
+    node_.Write(episode_, m);
+    m.text = nlohmann::json{{"episode", index},
+                            {"seed", e.seed},
+                            {"success", e.success},
+                            {"steps", e.steps},
+                            {"progress", e.progress}}
+                 .dump();
+    node_.Write(result_, m);
+  }
+
+  void Finish() {
+    node_.Flush(episode_, 2);
+    node_.Flush(result_, 2);
+  }
+
+ private:
+  bool Stopped() const { return o_.stop && o_.stop->load(); }
+
+  void WaitForController() {
+    Say(o_.log, "sim robot " + spec_.name + " on DDS domain " + std::to_string(node_.domain()) +
+                    ": waiting for a controller on " + o_.command_topic);
+    const base::Stopwatch t;
+    for (;;) {
+      const int n = o_.subscribers;
+      bool all = node_.MatchedWriters(command_) > 0 && node_.MatchedReaders(joints_) >= n &&
+                 node_.MatchedReaders(episode_) >= n;
+      for (int w : cameras_) all = all && node_.MatchedReaders(w) >= n;
+      if (all) break;
+      if (Stopped()) throw std::runtime_error("sim robot: stopped before a controller came");
+      if (t.Seconds() > o_.wait_s)
+        throw std::runtime_error("sim robot: no controller subscribed to the cameras, " +
+                                 std::string(kJointsTopic) + " and " + kEpisodeTopic +
+                                 " and publishing " + o_.command_topic + " within " +
+                                 std::to_string(o_.wait_s) + " s");
+      node_.Wait(0.05);
+    }
+    Say(o_.log, "controller matched; running");
+  }
+
+  std::vector<float> WaitCommand() {
+    const base::Stopwatch t;
+    Message c;
+    while (!node_.Take(command_, &c)) {
+      if (Stopped()) throw std::runtime_error("sim robot: stopped");
+      if (t.Seconds() > o_.command_timeout_s)
+        throw std::runtime_error("sim robot: no command on " + o_.command_topic + " for tick " +
+                                 std::to_string(tick_ - 1) + " within " +
+                                 std::to_string(o_.command_timeout_s) + " s");
+      node_.Wait(0.05);
+    }
+    if (static_cast<int>(c.values.size()) != spec_.action_dim)
+      throw std::runtime_error("sim robot: a command of " + std::to_string(c.values.size()) +
+                               " values on " + o_.command_topic + "; " + spec_.name + " takes " +
+                               std::to_string(spec_.action_dim));
+    return std::vector<float>(c.values.begin(), c.values.end());
+  }
+
+  const SimRobotOptions& o_;
+  const sim::TaskSpec& spec_;
+  record::Node node_;
+  std::vector<int> cameras_;
+  int joints_ = 0, episode_ = 0, result_ = 0, command_ = 0;
+  int64_t tick_ = 0, period_ns_ = 0;
+};
+
+}  // namespace
+
+std::string CameraTopic(const std::string& camera) { return "/camera/" + camera + "/image_raw"; }
+
+sim::EvalResult SimRobot(const SimRobotOptions& o) {
+  const sim::TaskSpec spec = sim::DescribeTask(o.eval.task);
+  if (spec.action_kind != "joint_position" || spec.qpos_names.size() != size_t(spec.qpos_dim))
+    throw std::invalid_argument("sim robot: task " + spec.name +
+                                " does not take joint-position commands of its qpos joints");
+  DdsController controller(o, spec);
+  sim::EvalResult r = sim::Evaluate(
+      o.eval, controller, [&](int i, const sim::EvalEpisode& e) { controller.EpisodeDone(i, e); });
+  controller.Finish();
+  return r;
+}
+
+std::string SimRobotMap(const std::string& task, int image_size, const std::string& command_topic) {
+  const sim::TaskSpec spec = sim::DescribeTask(task);
+  std::ostringstream m;
+  m << "# d3p sim robot --task " << task << " (docs/deploy.md): d3p serve --map, d3p record --map\n"
+    << "cameras:\n";
+  for (const std::string& c : spec.cameras) m << "  " << c << ": " << CameraTopic(c) << "\n";
+  m << "joints: " << kJointsTopic << "\njoint_names: [";
+  for (size_t k = 0; k < spec.qpos_names.size(); ++k) m << (k ? ", " : "") << spec.qpos_names[k];
+  m << "]\naction: command\naction_topic: " << command_topic << "\nrate: " << spec.control_hz
+    << "\nimage_size: " << image_size << "\n";
+  return m.str();
+}
+
+}  // namespace d3p::deploy
