@@ -29,6 +29,7 @@ inline constexpr const char* kJointsTopic = "/joint_states";
 inline constexpr const char* kCommandTopic = "/d3p/command";
 inline constexpr const char* kEpisodeTopic = "/d3p/episode";
 inline constexpr const char* kResultTopic = "/d3p/episode_result";
+inline constexpr const char* kExecutedTopic = "/d3p/executed";
 // "/camera/<name>/image_raw".
 std::string CameraTopic(const std::string& camera);
 
@@ -46,18 +47,19 @@ struct SimRobotOptions {
 // Runs the episodes of `d3p sim eval` with the arm driven over DDS, lockstep: each tick
 // publishes the cameras (stamp = the session's simulated time, rising over episodes), then
 // /joint_states (the task's qpos names and values), and waits for one command row of the task's
-// action size. Each episode begins with "start" and ends with "stop" on /d3p/episode
-// (std_msgs/String, as `d3p record --episode-topic` takes them), then its result as one JSON
-// object {"episode", "seed", "success", "steps", "progress"} on /d3p/episode_result.
-// Throws std::invalid_argument for bad options, std::runtime_error for DDS errors, no
-// controller within wait_s, a command that does not come or has the wrong size, or a stop.
+// action size, which it republishes as a JointState (the task's action names) with the tick's
+// stamp on /d3p/executed, so that `d3p record` pairs each frame with its command exactly. Each
+// episode begins with "start" and ends with "stop" on /d3p/episode (std_msgs/String, as `d3p record
+// --episode-topic` takes them), then its result as one JSON object {"episode", "seed", "success",
+// "steps", "progress"} on /d3p/episode_result. Throws std::invalid_argument for bad options,
+// std::runtime_error for DDS errors, no controller within wait_s, a command that does not come or
+// has the wrong size, or a stop.
 sim::EvalResult SimRobot(const SimRobotOptions& options);
 
 // The map file (schemas/ingest_map.md keys) for `d3p serve --map` and `d3p record --map`: the
-// task's cameras on CameraTopic, the joints topic and names, the rate, the image size, the
-// episode topic, the command topic as the action topic.
-std::string SimRobotMap(const std::string& task, int image_size,
-                        const std::string& command_topic = kCommandTopic);
+// task's cameras on CameraTopic, the joints topic and names, the rate, the image size, and
+// /d3p/executed as the action topic.
+std::string SimRobotMap(const std::string& task, int image_size);
 
 struct ServeOptions {
   std::string bundle;

@@ -30,6 +30,7 @@ class DdsController : public sim::Controller {
     joints_ = node_.AddWriter(kJointsTopic, MessageType::kJointState);
     episode_ = node_.AddWriter(kEpisodeTopic, MessageType::kString);
     result_ = node_.AddWriter(kResultTopic, MessageType::kString);
+    executed_ = node_.AddWriter(kExecutedTopic, MessageType::kJointState);
     command_ = node_.AddReader(o.command_topic, MessageType::kFloat64MultiArray);
     period_ns_ = static_cast<int64_t>(1e9 / spec.control_hz + 0.5);
     WaitForController();
@@ -60,7 +61,12 @@ class DdsController : public sim::Controller {
     j.velocity.resize(j.names.size(), 0.0);
     node_.Write(joints_, j);
     ++tick_;
-    return {WaitCommand()};
+    std::vector<float> row = WaitCommand();
+    j.values.assign(row.begin(), row.end());
+    j.names = spec_.action_names;
+    j.velocity.clear();
+    node_.Write(executed_, j);  // the command of this tick, with its stamp
+    return {row};
   }
 
   void EpisodeDone(int index, const sim::EvalEpisode& e) {
@@ -127,7 +133,7 @@ class DdsController : public sim::Controller {
   const sim::TaskSpec& spec_;
   record::Node node_;
   std::vector<int> cameras_;
-  int joints_ = 0, episode_ = 0, result_ = 0, command_ = 0;
+  int joints_ = 0, episode_ = 0, result_ = 0, executed_ = 0, command_ = 0;
   int64_t tick_ = 0, period_ns_ = 0;
 };
 
@@ -147,7 +153,7 @@ sim::EvalResult SimRobot(const SimRobotOptions& o) {
   return r;
 }
 
-std::string SimRobotMap(const std::string& task, int image_size, const std::string& command_topic) {
+std::string SimRobotMap(const std::string& task, int image_size) {
   const sim::TaskSpec spec = sim::DescribeTask(task);
   std::ostringstream m;
   m << "# d3p sim robot --task " << task << " (docs/deploy.md): d3p serve --map, d3p record --map\n"
@@ -155,7 +161,7 @@ std::string SimRobotMap(const std::string& task, int image_size, const std::stri
   for (const std::string& c : spec.cameras) m << "  " << c << ": " << CameraTopic(c) << "\n";
   m << "joints: " << kJointsTopic << "\njoint_names: [";
   for (size_t k = 0; k < spec.qpos_names.size(); ++k) m << (k ? ", " : "") << spec.qpos_names[k];
-  m << "]\naction: command\naction_topic: " << command_topic << "\nrate: " << spec.control_hz
+  m << "]\naction: command\naction_topic: " << kExecutedTopic << "\nrate: " << spec.control_hz
     << "\nimage_size: " << image_size << "\n";
   return m.str();
 }

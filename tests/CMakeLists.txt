@@ -17,6 +17,7 @@ add_subdirectory(tools)
 add_subdirectory(cluster)
 add_subdirectory(study)
 add_subdirectory(view)  # d3p view
+add_subdirectory(deploy)  # d3p serve, d3p sim robot
 add_test(NAME include_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/include_rules.sh
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(include_rules PROPERTIES LABELS lint)

@@ -26,8 +26,7 @@ void RunSimRobot(RobotOpts* o) {
   if (o->robot.eval.image_size == 0)
     o->robot.eval.image_size = sim::DescribeTask(o->robot.eval.task).image_size;
   if (o->print_map) {
-    std::cout << deploy::SimRobotMap(o->robot.eval.task, o->robot.eval.image_size,
-                                     o->robot.command_topic);
+    std::cout << deploy::SimRobotMap(o->robot.eval.task, o->robot.eval.image_size);
     return;
   }
   if (o->clock != "lockstep")
