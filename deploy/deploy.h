@@ -37,23 +37,30 @@ struct SimRobotOptions {
   sim::EvalOptions eval;  // task, episodes, seed, init, image size (strips, traces)
   int domain_id = -1;     // -1: ROS_DOMAIN_ID, else 0
   std::string command_topic = kCommandTopic;
-  double wait_s = 60;             // wait this long for a controller (matched topics) at start
-  int subscribers = 1;            // readers each published topic needs before the first tick
-  double command_timeout_s = 60;  // a tick whose command does not come in this long fails
-  const std::atomic<bool>* stop = nullptr;      // set by SIGINT/SIGTERM: stop between ticks
+  // false: lockstep (each tick waits for its command); true: real time, the tick's period is
+  // kept and the newest command received by its end applied (none new: the previous one).
+  bool wall_clock = false;
+  double wait_s = 60;  // wait this long for a controller (matched topics) at start
+  // Readers the cameras, joints and episode topics need before the first tick (1 = a
+  // controller, 2 = a controller and `d3p record`); above 1, up to 2 s more for N-1 readers of
+  // /d3p/executed.
+  int subscribers = 1;
+  double command_timeout_s = 60;            // a tick whose command does not come in this long fails
+  const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM: stop between ticks
   std::function<void(const std::string&)> log;  // status lines
 };
 
-// Runs the episodes of `d3p sim eval` with the arm driven over DDS, lockstep: each tick
-// publishes the cameras (stamp = the session's simulated time, rising over episodes), then
-// /joint_states (the task's qpos names and values), and waits for one command row of the task's
-// action size, which it republishes as a JointState (the task's action names) with the tick's
-// stamp on /d3p/executed, so that `d3p record` pairs each frame with its command exactly. Each
-// episode begins with "start" and ends with "stop" on /d3p/episode (std_msgs/String, as `d3p record
-// --episode-topic` takes them), then its result as one JSON object {"episode", "seed", "success",
-// "steps", "progress"} on /d3p/episode_result. Throws std::invalid_argument for bad options,
-// std::runtime_error for DDS errors, no controller within wait_s, a command that does not come or
-// has the wrong size, or a stop.
+// Runs the episodes of `d3p sim eval` with the arm driven over DDS. Each tick publishes the
+// cameras (stamp = the session's simulated time, rising over episodes; wall_clock: the wall
+// clock), then /joint_states (the task's qpos names and values); lockstep, it waits for one
+// command row of the task's action size (wall_clock: see there), which it republishes as a
+// JointState (the task's action names) with the tick's stamp on /d3p/executed, so that `d3p
+// record` pairs each frame with its command exactly. Each episode begins with "start" and ends
+// with "stop" on /d3p/episode (std_msgs/String, as `d3p record --episode-topic` takes them),
+// then its result as one JSON object {"episode", "seed", "success", "steps", "progress"} on
+// /d3p/episode_result. Throws std::invalid_argument for bad options, std::runtime_error for DDS
+// errors, no controller within wait_s, a command that does not come or has the wrong size, or a
+// stop.
 sim::EvalResult SimRobot(const SimRobotOptions& options);
 
 // The map file (schemas/ingest_map.md keys) for `d3p serve --map` and `d3p record --map`: the

@@ -157,10 +157,10 @@ class Server {
       Say("commands disabled until true on " + o_.enable_topic);
     }
     enabled_ = o_.enable_topic.empty();
-    if (!o_.dry_run)
-      command_ = node_->AddWriter(o_.command_topic, o_.command_type == "joint_trajectory"
-                                                        ? MessageType::kJointTrajectory
-                                                        : MessageType::kFloat64MultiArray);
+    // also in a dry run (a robot waits for a controller's writer), then never written
+    command_ = node_->AddWriter(o_.command_topic, o_.command_type == "joint_trajectory"
+                                                      ? MessageType::kJointTrajectory
+                                                      : MessageType::kFloat64MultiArray);
     Say("serving " + o_.command_type + " on " + o_.command_topic +
         (o_.dry_run ? " (dry run: nothing is published)" : ""));
   }

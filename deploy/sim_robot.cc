@@ -14,6 +14,7 @@ namespace {
 
 using record::Message;
 using record::MessageType;
+using Clock = std::chrono::steady_clock;
 
 void Say(const std::function<void(const std::string&)>& log, const std::string& line) {
   if (log) log(line);
@@ -44,7 +45,16 @@ class DdsController : public sim::Controller {
 
   std::vector<std::vector<float>> Plan(const sim::Observation& obs) override {
     Message m;
-    m.stamp_ns = tick_ * period_ns_;
+    if (o_.wall_clock) {
+      // the schedule: one tick per period; more than a period behind, it restarts from now
+      if (tick_ == 0 || Clock::now() > due_ + std::chrono::nanoseconds(period_ns_))
+        due_ = Clock::now();
+      m.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                       std::chrono::system_clock::now().time_since_epoch())
+                       .count();
+    } else {
+      m.stamp_ns = tick_ * period_ns_;
+    }
     m.encoding = "rgb8";
     for (size_t c = 0; c < cameras_.size(); ++c) {
       m.frame_id = spec_.cameras[c];
@@ -61,7 +71,7 @@ class DdsController : public sim::Controller {
     j.velocity.resize(j.names.size(), 0.0);
     node_.Write(joints_, j);
     ++tick_;
-    std::vector<float> row = WaitCommand();
+    std::vector<float> row = o_.wall_clock ? NewestCommand(obs) : WaitCommand();
     j.values.assign(row.begin(), row.end());
     j.names = spec_.action_names;
     j.velocity.clear();
@@ -81,6 +91,8 @@ class DdsController : public sim::Controller {
                  .dump();
     node_.Write(result_, m);
   }
+
+  int64_t held() const { return held_; }
 
   void Finish() {
     node_.Flush(episode_, 2);
@@ -108,7 +120,42 @@ class DdsController : public sim::Controller {
                                  std::to_string(o_.wait_s) + " s");
       node_.Wait(0.05);
     }
+    // A recorder that maps /d3p/executed subscribes once it sees this writer: up to 2 s for it
+    // (serve does not read it, a recorder may map /d3p/command instead).
+    const base::Stopwatch grace;
+    while (o_.subscribers > 1 && node_.MatchedReaders(executed_) < o_.subscribers - 1 &&
+           grace.Seconds() < 2)
+      node_.Wait(0.05);
     Say(o_.log, "controller matched; running");
+  }
+
+  // Wall clock: the newest command that came before this tick's period is over; none new: the
+  // previous one again (at first the pose the arm is in).
+  std::vector<float> NewestCommand(const sim::Observation& obs) {
+    due_ += std::chrono::nanoseconds(period_ns_);
+    bool fresh = false;
+    Message c;
+    for (;;) {
+      while (node_.Take(command_, &c)) {
+        Require(c);
+        last_.assign(c.values.begin(), c.values.end());
+        fresh = true;
+      }
+      const double left = std::chrono::duration<double>(due_ - Clock::now()).count();
+      if (left <= 0) break;
+      if (Stopped()) throw std::runtime_error("sim robot: stopped");
+      node_.Wait(std::min(left, 0.05));
+    }
+    if (!fresh) ++held_;
+    if (last_.empty()) last_ = spec_.hold_action.empty() ? obs.qpos : spec_.hold_action;
+    return last_;
+  }
+
+  void Require(const Message& c) const {
+    if (static_cast<int>(c.values.size()) != spec_.action_dim)
+      throw std::runtime_error("sim robot: a command of " + std::to_string(c.values.size()) +
+                               " values on " + o_.command_topic + "; " + spec_.name + " takes " +
+                               std::to_string(spec_.action_dim));
   }
 
   std::vector<float> WaitCommand() {
@@ -122,10 +169,7 @@ class DdsController : public sim::Controller {
                                  std::to_string(o_.command_timeout_s) + " s");
       node_.Wait(0.05);
     }
-    if (static_cast<int>(c.values.size()) != spec_.action_dim)
-      throw std::runtime_error("sim robot: a command of " + std::to_string(c.values.size()) +
-                               " values on " + o_.command_topic + "; " + spec_.name + " takes " +
-                               std::to_string(spec_.action_dim));
+    Require(c);
     return std::vector<float>(c.values.begin(), c.values.end());
   }
 
@@ -134,7 +178,9 @@ class DdsController : public sim::Controller {
   record::Node node_;
   std::vector<int> cameras_;
   int joints_ = 0, episode_ = 0, result_ = 0, executed_ = 0, command_ = 0;
-  int64_t tick_ = 0, period_ns_ = 0;
+  int64_t tick_ = 0, period_ns_ = 0, held_ = 0;
+  Clock::time_point due_;
+  std::vector<float> last_;  // wall clock: the command applied last
 };
 
 }  // namespace
@@ -150,6 +196,9 @@ sim::EvalResult SimRobot(const SimRobotOptions& o) {
   sim::EvalResult r = sim::Evaluate(
       o.eval, controller, [&](int i, const sim::EvalEpisode& e) { controller.EpisodeDone(i, e); });
   controller.Finish();
+  if (o.wall_clock)
+    Say(o.log, "wall clock: " + std::to_string(controller.held()) +
+                   " ticks had no new command in time (the previous one was applied again)");
   return r;
 }
 

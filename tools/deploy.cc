@@ -29,8 +29,7 @@ void RunSimRobot(RobotOpts* o) {
     std::cout << deploy::SimRobotMap(o->robot.eval.task, o->robot.eval.image_size);
     return;
   }
-  if (o->clock != "lockstep")
-    throw CLI::ValidationError("--clock", "only lockstep is implemented so far");
+  o->robot.wall_clock = o->clock == "wall";
   o->robot.eval.init = sim::ParseInitMode(o->init);
   o->robot.log = Log;
   sim::EvalResult r;
@@ -45,7 +44,7 @@ void RunSimRobot(RobotOpts* o) {
               << "\n";
   } else {
     std::cout << "sim robot " << o->robot.eval.task << ": success " << r.successes << "/"
-              << r.episodes << " over DDS (lockstep), " << r.seconds << " s\n";
+              << r.episodes << " over DDS (" << o->clock << " clock), " << r.seconds << " s\n";
   }
 }
 
@@ -69,7 +68,8 @@ void AddSimRobotCommand(CLI::App& sim) {
       ->default_val("fixed")
       ->check(CLI::IsMember({"fixed", "random"}));
   cmd->add_option("--clock", o->clock,
-                  "lockstep (the physics advances one tick per command received)")
+                  "lockstep (the physics advances one tick per command received) | wall (real "
+                  "time at the task's control rate: the newest command is applied each tick)")
       ->default_val("lockstep")
       ->check(CLI::IsMember({"lockstep", "wall"}));
   cmd->add_option("--image-size", o->robot.eval.image_size,

@@ -8,7 +8,8 @@
 #  3. the enable topic (a Bool written by @foxglove's writer, published by d3p replay-dds) holds
 #     the commands back until true;
 #  4. a stale observation (the robot killed) stops the commands; SIGTERM: exit 0, the report;
-#  5. a bundle that does not fit: one `error:` line, no command.
+#  5. --dry-run logs the command and publishes none;
+#  6. a bundle that does not fit: one `error:` line, no command.
 # Usage: lockstep.sh D3P NPM_DIR WORK_DIR DOMAIN (npm: the ingest judges' @foxglove packages)
 set -euo pipefail
 src=$(cd "$(dirname "$0")" && pwd)
@@ -125,7 +126,17 @@ kill -TERM "$sp"; wait "$sp" || fail "serve exited $? after SIGTERM"
 grep -q "s old (--max-age 0.3.*): commands stopped" serve4.err || fail "no stale line"
 $py -c 'import json; s = json.load(open("serve4.json")); assert s["stale"] > 0 and s["published"] > 0, s'
 
-echo "== 5. a bundle that does not fit the topics: one error line, no command"
+echo "== 5. --dry-run computes and logs, publishes nothing"
+"${serve[@]}" --dry-run --report serve8.json > serve8.out 2> serve8.err &
+pids+=($!); sp=$!
+if "${robot[@]}" -n 1 --command-timeout 3 > /dev/null 2> robot8.err; then
+  fail "the robot got a command from a dry run"
+fi
+kill -TERM "$sp"; wait "$sp" || fail "serve exited $?"
+grep -q "^dry run: tick 1: " serve8.err || fail "no dry-run line"
+$py -c 'import json; s = json.load(open("serve8.json")); assert s["published"] == 0 and s["ticks"] == 1, s'
+
+echo "== 6. a bundle that does not fit the topics: one error line, no command"
 expect_error() {  # NAME PATTERN: serveN.err has exactly one error line, matching
   [ "$(grep -c '^error:' "$1")" = 1 ] || fail "$1: not one error line"
   grep -q "^error: .*$2" "$1" || fail "$1: error does not say '$2'"
