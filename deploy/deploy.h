@@ -51,9 +51,9 @@ struct SimRobotOptions {
 };
 
 // Runs the episodes of `d3p sim eval` with the arm driven over DDS. Each tick publishes the
-// cameras (stamp = the session's simulated time, rising over episodes; wall_clock: the wall
-// clock), then /joint_states (the task's qpos names and values); lockstep, it waits for one
-// command row of the task's action size (wall_clock: see there), which it republishes as a
+// cameras (stamp = the session's simulated time from one period, rising over episodes; wall_clock:
+// the wall clock), then /joint_states (the task's qpos names and values); lockstep, it waits for
+// one command row of the task's action size (wall_clock: see there), which it republishes as a
 // JointState (the task's action names) with the tick's stamp on /d3p/executed, so that `d3p
 // record` pairs each frame with its command exactly. Each episode begins with "start" and ends
 // with "stop" on /d3p/episode (std_msgs/String, as `d3p record --episode-topic` takes them),

@@ -53,7 +53,7 @@ class DdsController : public sim::Controller {
                        std::chrono::system_clock::now().time_since_epoch())
                        .count();
     } else {
-      m.stamp_ns = tick_ * period_ns_;
+      m.stamp_ns = (tick_ + 1) * period_ns_;  // never 0: ingest reads a 0 stamp as unset
     }
     m.encoding = "rgb8";
     for (size_t c = 0; c < cameras_.size(); ++c) {
