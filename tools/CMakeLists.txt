@@ -41,7 +41,8 @@ if(D3P_WITH_TORCH)
   target_sources(d3p_all PRIVATE train.cc distill.cc bench_train.cc sim_eval.cc)
   target_sources(d3p_all PRIVATE export.cc infer.cc bench_infer.cc policy_flags.cc)
   target_sources(d3p_all PRIVATE study.cc)  # d3p study
-  target_link_libraries(d3p_all PRIVATE d3p::train d3p::export d3p::study)
+  target_sources(d3p_all PRIVATE deploy.cc)  # d3p serve, sim robot
+  target_link_libraries(d3p_all PRIVATE d3p::train d3p::export d3p::study d3p::deploy)
   target_compile_definitions(d3p_all PRIVATE D3P_WITH_TORCH=1 D3P_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 # Building (or depending on) `d3p` builds the executables it hands commands to.

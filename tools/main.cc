@@ -113,6 +113,7 @@ void AddCommands(CLI::App& app) {
   d3p::tools::AddExportCommand(app);
   d3p::tools::AddInferCommand(app);
   d3p::tools::AddStudyCommand(app);
+  d3p::tools::AddDeployCommands(app);  // d3p serve, d3p sim robot
 #endif
 #endif
 }
