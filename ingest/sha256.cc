@@ -93,14 +93,18 @@ class Sha256 {
     fill_ = n;
   }
   std::string Hex() {
-    uint64_t bits = total_ * 8;
-    uint8_t pad = 0x80;
-    Update(&pad, 1);
-    uint8_t zero = 0;
-    while (fill_ != 56) Update(&zero, 1);
-    uint8_t len[8];
-    for (int i = 0; i < 8; ++i) len[i] = static_cast<uint8_t>(bits >> (56 - 8 * i));
-    Update(len, 8);
+    const uint64_t bits = total_ * 8;
+    // The padding in place: 0x80, zeros up to byte 56 of a block, the length big-endian.
+    block_[fill_++] = 0x80;
+    if (fill_ > 56) {
+      std::memset(block_ + fill_, 0, 64 - fill_);
+      Blocks(block_, 1);
+      fill_ = 0;
+    }
+    std::memset(block_ + fill_, 0, 56 - fill_);
+    for (int i = 0; i < 8; ++i) block_[56 + i] = static_cast<uint8_t>(bits >> (56 - 8 * i));
+    Blocks(block_, 1);
+    fill_ = 0;
     char out[65];
     for (int i = 0; i < 8; ++i) std::snprintf(out + 8 * i, 9, "%08x", h_[i]);
     return std::string(out, 64);

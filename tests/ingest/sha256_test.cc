@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ingest/source.h"
@@ -40,6 +41,25 @@ TEST(Sha256, MatchesHashlib) {
   }
   EXPECT_EQ(Sha256File(path), want);
   std::remove(path.c_str());
+}
+
+TEST(Sha256, EveryPaddingCase) {
+  // Lengths around the 56-byte padding boundary, one and two final blocks; digests from
+  // /usr/bin/python3 hashlib.sha256 of the same Pattern bytes.
+  const std::pair<size_t, const char*> cases[] = {
+      {55, "1deace58c745f3ecadde68a5923f494c3703fa73f0306483ccb898a5826e8d70"},
+      {56, "06dbe23685750e4d3881ded95047abaf93fa8f9c5d3501dc57c717a72ff1398e"},
+      {57, "011f4bced20a249afb834d24b3e4eca31ad5ea2bdd1d8a1a564c2d2410398e69"},
+      {63, "47fb38b12335c9298d09280515c0666489a189d1554bb0ac1a0740806ce9d8b6"},
+      {64, "dfa798724b1a8014994f363e5da7474ed26ce3757fb29e07aa47ad5a9352d37b"},
+      {65, "dd2eab5a5507d7717c63ce953d9ac61752c21e664425ad1227054722a0d97f69"},
+      {119, "c6e0f435df5d7d265baacca31e0602c00aa22fa6d3819aed664649294c743756"},
+      {120, "17eb8960823a644bde3065620bb9d45931fe8993fd8eb692a17aff0fd725db6a"},
+  };
+  for (const auto& [n, want] : cases) {
+    std::vector<uint8_t> p = Pattern(n);
+    EXPECT_EQ(Sha256Hex(p.data(), p.size()), want) << n << " bytes";
+  }
 }
 
 }  // namespace
