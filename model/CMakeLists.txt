@@ -6,7 +6,7 @@
 d3p_module(model_config SOURCES config.cc PRIVATE_DEPS d3p::base)
 if(D3P_WITH_TORCH)
   d3p_module(model
-    SOURCES schedule.cc networks.cc losses.cc checkpoint.cc tensor_file.cc
+    SOURCES schedule.cc networks.cc losses.cc flops.cc checkpoint.cc tensor_file.cc
     PUBLIC_DEPS d3p::model_config ${TORCH_LIBRARIES}
     PRIVATE_DEPS d3p::base nlohmann_json::nlohmann_json ZLIB::ZLIB)
   target_include_directories(d3p_model SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})

@@ -1,6 +1,7 @@
 // Names of the ModelConfig enums, as written in YAML (no torch).
 #include "model/config.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -54,6 +55,18 @@ Prediction ParsePrediction(const std::string& n) {
 bool UsesHistory(const ModelConfig& c) {
   return c.visual_condition == VisualCondition::kLstm && !c.lstm_authors && c.lstm_frames > 1 &&
          c.branches != Branches::kFused;
+}
+
+std::string CeilingSummary(const Ceiling& c) {
+  auto g = [](double v) { return v > 0 ? base::FormatFixed(v, 1) : std::string("n/a"); };
+  return "ceiling (same run, " + std::to_string(c.threads) + " threads): GEMM " +
+         std::to_string(c.gemm_n) + "^3 fp32 " + g(c.gemm_fp32) + " GFLOP/s, bf16 " +
+         g(c.gemm_bf16) + ", fp32 as a 1x1 conv " + g(c.gemm_conv_fp32) + "; conv " + c.conv_shape +
+         " fp32 " + g(c.conv_fp32) + ", bf16 " + g(c.conv_bf16);
+}
+
+double Fp32Bound(const Ceiling& c) {
+  return std::max({c.gemm_fp32, c.gemm_conv_fp32, c.conv_fp32});
 }
 
 }  // namespace d3p::model

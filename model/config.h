@@ -150,4 +150,24 @@ struct ParameterCount {
   std::vector<std::pair<std::string, int64_t>> parts;  // encoder, fuse, dko.K, ..., unet
 };
 
+// The machine's ceiling, measured through LibTorch by MeasureCeiling (model/flops.h): a large
+// GEMM and a convolution of the encoder's shapes, fp32 and bf16, in GFLOP/s.
+struct Ceiling {
+  int64_t gemm_n = 0;    // an n x n x n matmul
+  double gemm_fp32 = 0;  // GFLOP/s
+  double gemm_bf16 = 0;  // GFLOP/s (0: no bf16 matmul on this build)
+  // The same GEMM as a 1x1 convolution ([16, n, 8, 8] -> n channels), which LibTorch's CPU
+  // build hands to oneDNN where torch::mm goes to the BLAS it links (Debian's: netlib's).
+  double gemm_conv_fp32 = 0;  // GFLOP/s
+  std::string conv_shape;     // e.g. "[32, 64, 32, 32] 3x3 -> 64"
+  double conv_fp32 = 0;       // GFLOP/s
+  double conv_bf16 = 0;       // GFLOP/s (0: no bf16 convolution)
+  int threads = 0;            // intra-op threads while measuring
+};
+// One line: "ceiling (same run, T threads): GEMM 1024^3 fp32 X GFLOP/s, bf16 Y, fp32 as a 1x1
+// conv Z; conv SHAPE fp32 X, bf16 Y".
+std::string CeilingSummary(const Ceiling& c);
+// The best fp32 figure of `c` (what an fp32 pass could reach at best), GFLOP/s.
+double Fp32Bound(const Ceiling& c);
+
 }  // namespace d3p::model

@@ -12,6 +12,7 @@
 //                       solver timesteps and scalings
 //   model/schedule.h    SamplingTimesteps, DdpmStep, AlphasCumprod
 //   model/checkpoint.h  NamedTensors, WriteTensorFile, Save / Verify / Load checkpoints
+//   model/flops.h       FLOPs counted from the layer shapes, the machine's measured ceiling
 //
 // Input/output: ModelConfig (model/config.h) and torch tensors. Depends on LibTorch, the
 // standard library and nlohmann_json (header-only) only: it builds on its own against any
@@ -21,6 +22,7 @@
 
 #include "model/checkpoint.h"
 #include "model/config.h"
+#include "model/flops.h"
 #include "model/losses.h"
 #include "model/networks.h"
 #include "model/schedule.h"

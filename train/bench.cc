@@ -50,12 +50,37 @@ model::TensorBatch RandomBatch(const TrainConfig& c, int dq, int da, int l,
 struct StepTime {
   double step_s = 0;       // whole optimizer step (forward, backward, allreduce, AdamW, EMA)
   double allreduce_s = 0;  // of which the gradient allreduce
+  StepPhases phases;
 };
 
+// The step's FLOPs (model/flops.h), the machine's ceiling and the forward of the encoders and
+// the UNet timed apart on the step's shapes (with gradient, as in the step) into `row`.
+void MeasureModel(TrainingState& state, const model::TensorBatch& batch, int rows, int l,
+                  BenchPresetRow* row) {
+  model::PolicyImpl& m = *state.model;
+  const int64_t b = batch.images.size(0);
+  const bool aug = batch.aug_images.defined();
+  const model::FlopCount flops = model::LossFlops(m, b, l, aug);
+  row->forward_gflop = flops.Forward() / 1e9;
+  row->step_gflop = flops.TrainingStep() / 1e9;
+  for (const auto& p : flops.parts) row->forward_parts_gflop.emplace_back(p.name, p.flops / 1e9);
+  const int64_t images = (aug && m.config.dko ? 4 : 2) * b;  // per encoder call
+  row->ceiling = model::MeasureCeiling(m.config, images, state.device);
+  if (!m.student.is_empty()) return;  // D3P-CM: no separate forward timings
+  const auto f32 = torch::TensorOptions().device(state.device);
+  auto x = torch::rand(
+      {images, int64_t(m.encoders.size()), 3, m.config.image_size, m.config.image_size}, f32);
+  row->profile.encoders_s = model::MedianSeconds([&] { m.EncodeImages(x); }, state.device, 0);
+  auto a = torch::randn({rows, l, m.action_dim}, f32);
+  auto k = torch::randint(0, m.config.diffusion_steps, {rows}, f32.dtype(torch::kLong));
+  auto cond = torch::randn({rows, m.cond_dim}, f32);
+  row->profile.unet_s = model::MedianSeconds([&] { m.Denoise(a, k, cond); }, state.device, 0);
+}
+
 // `warmup` untimed then `steps` timed steps of rank `parallel.launch.rank` (batch and draws
-// seeded by seed + rank, gradients averaged over the group).
+// seeded by seed + rank, gradients averaged over the group); with `row`, MeasureModel after.
 std::vector<StepTime> TimeSteps(const TrainConfig& config, int dq, int da, int warmup, int steps,
-                                const ParallelOptions& parallel) {
+                                const ParallelOptions& parallel, BenchPresetRow* row = nullptr) {
   TrainConfig c = config;
   c.cameras = CamerasWithoutData(config);
   ValidateConfig(c);
@@ -66,14 +91,65 @@ std::vector<StepTime> TimeSteps(const TrainConfig& config, int dq, int da, int w
   torch::manual_seed(seed);
   const model::TensorBatch batch = RandomBatch(c, dq, da, l, state.device);
   std::vector<StepTime> times;
+  int rows = 0;  // UNet rows of a step
   for (int i = 0; i < warmup + steps; ++i) {
     base::Stopwatch clock;
     const model::Draws draws = model::MakeDraws(c, b, l, da, seed, uint64_t(i));
-    const StepResult r = Step(state, batch, draws, b, b * world, false);
+    rows = int(draws.k.size(0));
+    StepPhases phases;
+    const StepResult r = Step(state, batch, draws, b, b * world, false, &phases);
     if (state.device.is_cuda()) torch::cuda::synchronize();
-    if (i >= warmup) times.push_back({clock.Seconds(), r.allreduce_s});
+    if (i >= warmup) times.push_back({clock.Seconds(), r.allreduce_s, phases});
   }
+  if (row) MeasureModel(state, batch, rows, l, row);
   return times;
+}
+
+// Median phases of `times` into `profile` (its encoders_s and unet_s are MeasureModel's).
+void MedianPhases(const std::vector<StepTime>& times, BenchProfile* profile) {
+  auto median = [&](double StepPhases::*f) {
+    std::vector<double> v;
+    for (const auto& t : times) v.push_back(t.phases.*f);
+    return base::Median(v);
+  };
+  profile->forward_s = median(&StepPhases::forward_s);
+  profile->sync_s = median(&StepPhases::sync_s);
+  profile->backward_s = median(&StepPhases::backward_s);
+  profile->allreduce_s = median(&StepPhases::allreduce_s);
+  profile->optimizer_s = median(&StepPhases::optimizer_s);
+  profile->ema_s = median(&StepPhases::ema_s);
+}
+
+std::string Ms(double s) { return base::FormatFixed(1e3 * s, 1); }
+std::string Pct(double x) { return base::FormatFixed(100 * x, 1) + "%"; }
+
+// The FLOPs, ceiling, fraction and profile lines of a preset's row.
+std::vector<std::string> CeilingLines(const BenchPresetRow& r) {
+  std::string parts;
+  for (const auto& [name, g] : r.forward_parts_gflop)
+    parts += (parts.empty() ? "" : ", ") + name + " " + base::FormatG(g, 4);
+  const model::Ceiling& c = r.ceiling;
+  std::vector<std::string> out;
+  out.push_back("FLOPs per step " + base::FormatG(r.step_gflop, 4) + " GFLOP (forward " +
+                base::FormatG(r.forward_gflop, 4) + ": " + parts +
+                "; x3 for what backpropagates): " + base::FormatFixed(r.gflops_per_s, 1) +
+                " GFLOP/s");
+  out.push_back(model::CeilingSummary(c));
+  std::string frac = "fraction of the bound: " + Pct(r.gflops_per_s / model::Fp32Bound(c)) +
+                     " of the best fp32 figure (it runs fp32)";
+  if (c.gemm_bf16 > 0) frac += ", " + Pct(r.gflops_per_s / c.gemm_bf16) + " of the bf16 GEMM";
+  out.push_back(frac);
+  const BenchProfile& p = r.profile;
+  const double other = r.d3p_step_s - p.forward_s - p.sync_s - p.backward_s - p.allreduce_s -
+                       p.optimizer_s - p.ema_s;
+  std::string fwd = "forward " + Ms(p.forward_s);
+  if (p.encoders_s > 0)
+    fwd += " (timed apart: encoders " + Ms(p.encoders_s) + ", UNet " + Ms(p.unet_s) + ")";
+  out.push_back("profile, median ms of a " + Ms(r.d3p_step_s) + " ms step: " + fwd +
+                ", loss sync " + Ms(p.sync_s) + ", backward " + Ms(p.backward_s) + ", allreduce " +
+                Ms(p.allreduce_s) + ", AdamW " + Ms(p.optimizer_s) + ", EMA " + Ms(p.ema_s) +
+                ", rest " + Ms(other));
+  return out;
 }
 
 TrainConfig PresetFor(const BenchOptions& o, const std::string& name, int threads) {
@@ -287,7 +363,12 @@ BenchResult Bench(const BenchOptions& o) {
     BenchPresetRow row;
     row.preset = name;
     row.parameters = CountParameters(c).total;
-    row.d3p_step_s = base::Median(BenchSteps(c, 8, 8, o.warmup, o.steps));
+    const auto times = TimeSteps(c, 8, 8, o.warmup, o.steps, ParallelOptions{}, &row);
+    std::vector<double> step_s;
+    for (const auto& t : times) step_s.push_back(t.step_s);
+    row.d3p_step_s = base::Median(step_s);
+    row.gflops_per_s = row.step_gflop / row.d3p_step_s;
+    MedianPhases(times, &row.profile);
     if (!o.python.empty()) row.pytorch_step_s = PeerStepSeconds(o, c, name, &row.pytorch_version);
     if (o.progress) {
       std::string line = name + " (" + std::to_string(row.parameters) + " params, batch " +
@@ -297,6 +378,7 @@ BenchResult Bench(const BenchOptions& o) {
         line += ", PyTorch " + base::FormatG(1.0 / row.pytorch_step_s) + " steps/s, ratio " +
                 base::FormatG(row.pytorch_step_s / row.d3p_step_s) + "x";
       o.progress(line);
+      for (const std::string& l : CeilingLines(row)) o.progress("  " + l);
     }
     result.presets.push_back(row);
   }
@@ -353,6 +435,24 @@ std::string BenchJson(const BenchOptions& o, const BenchResult& r) {
                 {"parameters", p.parameters},
                 {"d3p_step_s", p.d3p_step_s},
                 {"d3p_steps_per_s", 1.0 / p.d3p_step_s}};
+    const model::Ceiling& c = p.ceiling;
+    const BenchProfile& f = p.profile;
+    row["forward_gflop"] = p.forward_gflop;
+    row["step_gflop"] = p.step_gflop;
+    row["forward_parts_gflop"] = json::object();
+    for (const auto& [name, g] : p.forward_parts_gflop) row["forward_parts_gflop"][name] = g;
+    row["gflops_per_s"] = p.gflops_per_s;
+    row["ceiling"] = {{"threads", c.threads},       {"gemm_n", c.gemm_n},
+                      {"gemm_fp32", c.gemm_fp32},   {"gemm_bf16", c.gemm_bf16},
+                      {"conv_shape", c.conv_shape}, {"conv_fp32", c.conv_fp32},
+                      {"conv_bf16", c.conv_bf16}};
+    row["ceiling"]["gemm_conv_fp32"] = c.gemm_conv_fp32;
+    row["fraction_of_fp32_bound"] = p.gflops_per_s / model::Fp32Bound(c);
+    if (c.gemm_bf16 > 0) row["fraction_of_gemm_bf16"] = p.gflops_per_s / c.gemm_bf16;
+    row["profile_s"] = {{"forward", f.forward_s},     {"encoders_apart", f.encoders_s},
+                        {"unet_apart", f.unet_s},     {"loss_sync", f.sync_s},
+                        {"backward", f.backward_s},   {"allreduce", f.allreduce_s},
+                        {"optimizer", f.optimizer_s}, {"ema", f.ema_s}};
     if (p.pytorch_step_s > 0) {
       row["pytorch_step_s"] = p.pytorch_step_s;
       row["pytorch_steps_per_s"] = 1.0 / p.pytorch_step_s;

@@ -42,12 +42,26 @@ struct BenchOptions {
   // Called with one line per finished measurement (for a live report).
   std::function<void(const std::string& line)> progress;
 };
+// Where a d3p step's time goes: median seconds per phase over the timed steps (train/state.h's
+// StepPhases); encoders_s and unet_s time the forward calls of the step's shapes apart, with
+// gradient, after the timed steps (part of forward_s).
+struct BenchProfile {
+  double forward_s = 0, encoders_s = 0, unet_s = 0, sync_s = 0, backward_s = 0, allreduce_s = 0,
+         optimizer_s = 0, ema_s = 0;
+};
 struct BenchPresetRow {
   std::string preset;
   int64_t parameters = 0;
   double d3p_step_s = 0;      // median
   double pytorch_step_s = 0;  // median; 0 = no peer
   std::string pytorch_version;
+  // FLOPs of one step counted from the layer shapes (model/flops.h's convention: 2 per
+  // multiply-add; 3x the forward of the backpropagated parts, 1x the rest), in GFLOP.
+  double forward_gflop = 0, step_gflop = 0;
+  std::vector<std::pair<std::string, double>> forward_parts_gflop;  // encoders, unet, ...
+  double gflops_per_s = 0;                                          // step_gflop / d3p_step_s
+  model::Ceiling ceiling;  // measured in the same run, the same threads
+  BenchProfile profile;
 };
 struct BenchWorldRow {
   int world = 1, threads_per_rank = 1, global_batch = 0;

@@ -74,12 +74,24 @@ struct StepResult {
   std::string bad_term;    // the first non-finite term ("" = all finite)
 };
 
+// Seconds of one step's phases, for the step bench's profile (a CUDA device is synchronised at
+// each phase's end when they are asked for).
+struct StepPhases {
+  double forward_s = 0;    // ComputeLosses
+  double sync_s = 0;       // the loss terms to the host and their allreduce
+  double backward_s = 0;   // zero_grad and backward
+  double allreduce_s = 0;  // the gradient allreduce
+  double optimizer_s = 0;  // AdamW
+  double ema_s = 0;        // the EMA update
+};
+
 // One optimizer step on this rank's `batch` (its `samples` rows of the step's global batch of
 // `global_samples`; samples 0 = an idle rank running one dummy row at weight 0), with `draws`:
 // learning rate of state.run.step, the loss, the global-batch mean of every term and the stop
 // request (one allreduce), then, when every term is finite and nobody stopped: backward, the
 // gradient allreduce, AdamW, EMA (on rank 0, which alone saves it), counters.
+// `phases` (null: not timed) gets the seconds of each phase.
 StepResult Step(TrainingState& state, const model::TensorBatch& batch, const model::Draws& draws,
-                int samples, int global_samples, bool stop_requested);
+                int samples, int global_samples, bool stop_requested, StepPhases* phases = nullptr);
 
 }  // namespace d3p::train::internal

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "base/base.h"
 #include "train/state.h"
 
 namespace d3p::train::internal {
@@ -88,13 +89,21 @@ void TrainingState::Join(const ParallelOptions& parallel) {
 }
 
 StepResult Step(TrainingState& s, const model::TensorBatch& batch, const model::Draws& draws,
-                int samples, int global_samples, bool stop_requested) {
+                int samples, int global_samples, bool stop_requested, StepPhases* phases) {
   const TrainConfig& c = s.config;
   StepResult r;
+  base::Stopwatch clock;
+  auto phase = [&](double StepPhases::*slot) {  // the seconds since the last phase's end
+    if (!phases) return;
+    if (s.device.is_cuda()) torch::cuda::synchronize();
+    phases->*slot = clock.Seconds();
+    clock.Restart();
+  };
   s.group->SetStep(s.run.step);
   r.lr = c.lr * LrFactor(c, s.run.step);
   for (auto& g : s.optim->param_groups()) g.options().set_lr(r.lr);
   model::Losses losses = model::ComputeLosses(s.model, batch, draws, s.alphas_cumprod, &s.ema);
+  phase(&StepPhases::forward_s);
   // Global-batch means: sum over ranks of (samples x rank mean) / global samples; the same sum
   // carries the stop request (a stop on any rank stops all of them). One rank: the identity.
   const double n = double(samples);
@@ -110,12 +119,17 @@ StepResult Step(TrainingState& s, const model::TensorBatch& batch, const model::
   r.stopped = v[v.size(0) - 1].item<double>() > 0;
   for (const auto& [name, value] : r.values)
     if (!std::isfinite(value) && r.bad_term.empty()) r.bad_term = name;
+  phase(&StepPhases::sync_s);
   if (r.stopped || !r.bad_term.empty()) return r;
   s.optim->zero_grad();
   losses.total.backward();
+  phase(&StepPhases::backward_s);
   r.allreduce_s = s.group->AllreduceGrads(s.params, n / double(global_samples));
+  phase(&StepPhases::allreduce_s);
   s.optim->step();
+  phase(&StepPhases::optimizer_s);
   if (s.group->rank() == 0) EmaUpdate(s.model, s.ema, EmaDecay(c, s.run.ema_updates));
+  phase(&StepPhases::ema_s);
   ++s.run.ema_updates;
   ++s.run.step;
   return r;

@@ -14,7 +14,7 @@ public="base/base.h base/yaml.h dataset/dataset.h dataset/info.h dataset/writer.
 dataset/validate.h dataset/lint.h dataset/synthetic.h dataset/hdf5.h interop/interop.h \
 interop/foreign.h interop/codec.h interop/image.h ingest/ingest.h ingest/recording.h \
 record/record.h augment/augment.h model/config.h model/model.h model/networks.h model/losses.h \
-model/schedule.h model/checkpoint.h train/train.h train/config.h train/loop.h train/launch.h \
+model/schedule.h model/checkpoint.h model/flops.h train/train.h train/config.h train/loop.h train/launch.h \
 train/log.h train/bench.h train/batches.h export/export.h export/bundle.h export/policy.h export/replay.h \
 export/bench.h sim/sim.h sim/task.h sim/demos.h sim/eval.h sim/bench.h view/view.h \
 study/study.h"
