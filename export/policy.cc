@@ -160,6 +160,7 @@ std::unique_ptr<Policy::Impl> MakeImpl(LoadedBundle b, const PolicyOptions& o) {
   }
   p->b = std::move(b);
   if (p->b.model->parameters().front().device() != p->device) p->b.model->to(p->device);
+  if (o.precision == Precision::kBf16) p->b.model->to(torch::kBFloat16);
   p->b.model->eval();
   p->gen = at::make_generator<at::CPUGeneratorImpl>(o.seed);
   return p;
@@ -203,7 +204,7 @@ torch::Tensor FusedCondition(Policy::Impl& p, const torch::Tensor& z, const Obse
   std::vector<float> qn(info.qpos_dim);
   for (int d = 0; d < info.qpos_dim; ++d)
     qn[d] = (obs.qpos[d] - info.qpos_center[d]) / info.qpos_range[d];
-  return p.b.model->Fuse(z, torch::tensor(qn).reshape({1, info.qpos_dim}).to(p.device));
+  return p.b.model->Fuse(z, torch::tensor(qn).reshape({1, info.qpos_dim}).to(p.device, z.dtype()));
 }
 
 // This query's random draws, on the policy's device.
@@ -287,7 +288,10 @@ ActResult Policy::Act(const Observation& obs) {
   CheckQpos(obs, info);  // everything is checked before any state changes
   torch::InferenceMode guard;
   const auto t0 = now();
-  torch::Tensor images = ObservationImages(obs, info).to(p.device);
+  // The model's number format (fp32, or bf16 by PolicyOptions::precision): z and the conditions
+  // stay in it, the sampler converts at each UNet call.
+  const auto dtype = model->parameters().front().scalar_type();
+  torch::Tensor images = ObservationImages(obs, info).to(p.device, dtype);
 
   ActResult r;
   r.chunk = l;

@@ -24,11 +24,17 @@ enum class BranchChoice { kAuto, kDual, kVisual, kFused };
 // eta^i / L), lowest_loss ('rp. Aggr.': the lower-loss chunk of this query), newest (single
 // branch: its newest chunk).
 enum class Aggregation { kAuthors, kLowestLoss, kNewest };
+// The networks' number format at a query: fp32 (the default, the trained weights as they are) or
+// bf16 (weights and every network call in bfloat16, oneDNN's AVX-512-bf16 kernels on a CPU; the
+// sampler's arithmetic stays fp32). bf16 moves the actions: an option, never the default.
+enum class Precision { kFp32, kBf16 };
 const char* Name(BranchChoice v);  // "auto" | "dual" | "visual" | "fused"
 const char* Name(Aggregation v);   // "authors" | "lowest_loss" | "newest"
+const char* Name(Precision v);     // "fp32" | "bf16"
 // Throw std::invalid_argument naming the value and the accepted names.
 BranchChoice ParseBranchChoice(const std::string& name);
 Aggregation ParseAggregation(const std::string& name);
+Precision ParsePrecision(const std::string& name);
 
 // One camera image of an observation.
 struct CameraImage {
@@ -61,6 +67,7 @@ struct PolicyOptions {
                            // test-time batch per branch): the bench baseline
   uint64_t seed = 0;       // noise of sampling and of the test-time loss; Reset() restarts it
   int threads = 0;         // torch intra-op threads (0 = leave torch's default)
+  Precision precision = Precision::kFp32;
 };
 
 // Wall time of the parts of one query (paper Table IV), milliseconds.

@@ -29,7 +29,7 @@ torch::Tensor Loop(model::Policy& model, const torch::Tensor& cond, torch::Tenso
   auto k = torch::empty({x.size(0)}, torch::TensorOptions().dtype(torch::kLong).device(x.device()));
   for (size_t i = 0; i < ts.size(); ++i) {
     k.fill_(ts[i]);
-    auto out = model->Denoise(x, k, cond);
+    auto out = model->Denoise(x.to(cond.scalar_type()), k, cond).to(x.scalar_type());
     x = x0 ? out : model::DdpmStep(x, out, ts[i], ts[i] - ratio, s, step_noise[i]);
   }
   return x;
@@ -71,7 +71,8 @@ torch::Tensor TestTimeLoss(model::Policy& model, const torch::Tensor& a_hat,
     auto ab = alphas_cumprod.index_select(0, k).reshape({-1, 1, 1});
     auto rows = a.repeat_interleave(n, 0);
     auto x = ab.sqrt() * rows + (1 - ab).sqrt() * eps;
-    auto out = model->Denoise(x, k, c.repeat_interleave(n, 0));
+    auto out =
+        model->Denoise(x.to(c.scalar_type()), k, c.repeat_interleave(n, 0)).to(x.scalar_type());
     return (out - (x0 ? rows : eps)).pow(2).reshape({a.size(0), -1}).mean(1);
   };
   const auto l = a_hat.size(1), da = a_hat.size(2);

@@ -42,6 +42,16 @@ TORCH_MODULE(BasicBlock);
 
 torch::Tensor Mish(const torch::Tensor& x) { return x * torch::tanh(torch::softplus(x)); }
 
+// The UNet's upsampling (kernel 4, stride 2, padding 1: length L -> 2L). LibTorch 1.13's CPU
+// bf16 ConvTranspose1d returns the wrong length ([2, 64, 4] -> [2, 64, 2]), so a bf16 pass
+// (export's Precision::kBf16) runs this one layer in fp32; fp32 passes call the module as is.
+torch::Tensor Upsample(nn::ConvTranspose1d& m, const torch::Tensor& x) {
+  if (x.scalar_type() != torch::kBFloat16) return m(x);
+  return torch::conv_transpose1d(x.to(torch::kFloat), m->weight.to(torch::kFloat),
+                                 m->bias.to(torch::kFloat), /*stride=*/2, /*padding=*/1)
+      .to(torch::kBFloat16);
+}
+
 }  // namespace
 
 ResNetTrunkImpl::ResNetTrunkImpl(int w, int gc, bool with_maxpool) : maxpool(with_maxpool) {
@@ -194,7 +204,7 @@ torch::Tensor Unet1dImpl::forward(torch::Tensor x, torch::Tensor k, torch::Tenso
     x = torch::cat({x, skips.back()}, 1);
     skips.pop_back();
     x = up[i][1](up[i][0](x, g), g);
-    x = upsample[i](x);
+    x = Upsample(upsample[i], x);
   }
   x = final_out(Mish(final_gn(final_conv(x))));
   return x.transpose(1, 2);

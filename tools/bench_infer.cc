@@ -16,6 +16,17 @@ nlohmann::ordered_json TimingJson(const export_::ActTimings& t) {
           {"total_ms", t.total_ms}};
 }
 
+nlohmann::ordered_json CeilingJson(const model::Ceiling& c) {
+  return {{"threads", c.threads},
+          {"gemm_n", c.gemm_n},
+          {"gemm_fp32", c.gemm_fp32},
+          {"gemm_bf16", c.gemm_bf16},
+          {"gemm_conv_fp32", c.gemm_conv_fp32},
+          {"conv_shape", c.conv_shape},
+          {"conv_fp32", c.conv_fp32},
+          {"conv_bf16", c.conv_bf16}};
+}
+
 }  // namespace
 
 void AddBenchInferCommand(CLI::App& bench) {
@@ -37,6 +48,9 @@ void AddBenchInferCommand(CLI::App& bench) {
   AddEnumOption(cmd, "--device", &o->device, {model::Device::kCpu, model::Device::kCuda},
                 "cpu (default) or cuda");
   cmd->add_option("--threads", o->threads, "torch threads (0 = default)");
+  cmd->add_flag("--levers", o->levers,
+                "also time bf16 (--precision bf16: how far the chunks move, same seeds) and all "
+                "cores' threads, each interleaved with the batched fp32 baseline");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([o, json] {
     nlohmann::ordered_json out = {{"device", model::Name(o->device)},
@@ -49,13 +63,20 @@ void AddBenchInferCommand(CLI::App& bench) {
       const export_::BenchInferRow r = export_::BenchInfer(one).front();
       if (first_ms == 0) first_ms = r.batched.total_ms;
       const double speedup = first_ms / r.batched.total_ms;
-      out["presets"].push_back({{"preset", r.preset},
-                                {"parameters", r.parameters},
-                                {"sampling_steps", r.sampling_steps},
-                                {"batched", TimingJson(r.batched)},
-                                {"sequential", TimingJson(r.sequential)},
-                                {"ratio", r.ratio},
-                                {"speedup_vs_first", speedup}});
+      out["presets"].push_back(
+          {{"preset", r.preset},
+           {"parameters", r.parameters},
+           {"sampling_steps", r.sampling_steps},
+           {"batched", TimingJson(r.batched)},
+           {"sequential", TimingJson(r.sequential)},
+           {"ratio", r.ratio},
+           {"speedup_vs_first", speedup},
+           {"query_gflop", r.query_gflop},
+           {"gflops_per_s", r.gflops_per_s},
+           {"fraction_of_fp32_bound", r.gflops_per_s / model::Fp32Bound(r.ceiling)},
+           {"ceiling", CeilingJson(r.ceiling)}});
+      for (const auto& [part, g] : r.query_parts_gflop)
+        out["presets"].back()["query_parts_gflop"][part] = g;
       if (*json) continue;
       std::printf("%s (%lld params, %d sampling steps, %s, median of %d):\n", r.preset.c_str(),
                   static_cast<long long>(r.parameters), r.sampling_steps, model::Name(o->device),
@@ -72,6 +93,21 @@ void AddBenchInferCommand(CLI::App& bench) {
       row("aggregation", r.batched.aggregation_ms, r.sequential.aggregation_ms);
       row("total", r.batched.total_ms, r.sequential.total_ms);
       std::printf("  batched / sequential = %.3f\n", r.ratio);
+      if (o->levers)
+        std::printf(
+            "  levers (batched, same run): fp32 %d thread(s) %.2f ms; bf16 %.2f ms (%.2fx, chunks "
+            "move up to %.3g); %d threads %.2f ms (%.2fx)\n",
+            r.threads, r.batched.total_ms, r.bf16.total_ms, r.batched.total_ms / r.bf16.total_ms,
+            r.bf16_max_abs_diff, r.threads_all_n, r.threads_all.total_ms,
+            r.batched.total_ms / r.threads_all.total_ms);
+      std::string parts;
+      for (const auto& [part, g] : r.query_parts_gflop)
+        parts += (parts.empty() ? "" : ", ") + part + " " + std::to_string(g);
+      std::printf("  FLOPs per query %.4g GFLOP (%s): %.1f GFLOP/s batched\n", r.query_gflop,
+                  parts.c_str(), r.gflops_per_s);
+      std::printf("  %s\n  fraction of the bound: %.1f%% of the best fp32 figure\n",
+                  model::CeilingSummary(r.ceiling).c_str(),
+                  100 * r.gflops_per_s / model::Fp32Bound(r.ceiling));
       if (name != o->presets.front())
         std::printf("  %s: %.2fx faster per query than %s (batched, same device, same run)\n",
                     r.preset.c_str(), speedup, o->presets.front().c_str());

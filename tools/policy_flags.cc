@@ -25,6 +25,10 @@ void AddPolicyFlags(CLI::App* cmd, export_::PolicyOptions* p) {
   AddEnumOption(cmd, "--device", &p->device, {model::Device::kCpu, model::Device::kCuda},
                 "cpu (default) or cuda");
   cmd->add_option("--threads", p->threads, "torch threads (0 = default)");
+  AddEnumOption(cmd, "--precision", &p->precision,
+                {export_::Precision::kFp32, export_::Precision::kBf16},
+                "fp32 (default) | bf16: the networks in bfloat16 (faster on an AVX-512-bf16 "
+                "CPU; moves the actions, see docs/train.md, Performance)");
   cmd->add_flag(
       "--sequential", [p](int64_t) { p->batched = false; },
       "the authors' sequential passes instead of one batched pass");
