@@ -48,14 +48,21 @@ PY
 $py -c "import json; j = json.load(open('fused.json')); assert set(j['branch']) == {1} and j['sampled_branches'] == [1], j['branch']"
 "$d3p" infer bundle --data data.h5 --episode 0 > summary.txt
 grep -q "mean test-time loss, fused branch" summary.txt || fail "text summary: $(cat summary.txt)"
-"$d3p" bench infer --presets tiny --queries 1 --warmup 0 --json > bench.json
+"$d3p" bench infer --presets tiny --queries 1 --warmup 0 --levers --json > bench.json
 $py -c "
 import json; j = json.load(open('bench.json'))['presets'][0]
-for side in ('batched', 'sequential'):
+for side in ('batched', 'sequential', 'bf16', 'threads_all'):
     t = j[side]
     assert all(t[k] >= 0 for k in ('encoder_ms', 'dko_ms', 'fusion_ms', 'sampling_ms', 'test_loss_ms', 'aggregation_ms'))
     assert t['total_ms'] >= t['sampling_ms'] > 0
 assert j['ratio'] > 0 and j['sampling_steps'] == 30
+# FLOPs from the layer shapes, the ceiling of the same run, the fraction (issue 34)
+parts = j['query_parts_gflop']
+assert abs(sum(parts.values()) - j['query_gflop']) < 1e-9 and parts['sampling'] > 0, parts
+assert j['gflops_per_s'] > 0 and 0 < j['fraction_of_fp32_bound'], j
+c = j['ceiling']
+assert c['gemm_fp32'] > 0 and c['conv_fp32'] > 0 and c['threads'] >= 1 and c['conv_shape'], c
+assert j['bf16_max_abs_diff'] >= 0 and j['threads_all_n'] >= 1, j
 "
 # Errors: one line 'error: ...' naming the problem, status 1.
 expect_error() {  # expect_error PATTERN CMD...

@@ -241,6 +241,26 @@ TEST(Policy, FewerSamplingStepsAndSequentialPasses) {
   EXPECT_THROW(Policy(Get().bundle, o), std::invalid_argument);
 }
 
+// Issue 34: bf16 is an option beside the fp32 default; on the same draws its chunks stay near
+// fp32's (the trained bundle), and the fp32 default is what it was.
+TEST(Policy, Bf16PrecisionIsAnOptionNearFp32) {
+  const Observation obs = testing::ObservationAt(Get().reader, 0);
+  PolicyOptions o;
+  EXPECT_EQ(o.precision, Precision::kFp32);
+  Policy a(Get().bundle, o);
+  o.precision = ParsePrecision("bf16");
+  Policy b(Get().bundle, o);
+  for (int q = 0; q < 2; ++q) {
+    const ActResult ra = a.Act(obs), rb = b.Act(obs);
+    ASSERT_EQ(ra.chunks.size(), rb.chunks.size());
+    for (float v : rb.chunks) EXPECT_TRUE(std::isfinite(v));
+    EXPECT_GT(MaxAbs(ra.chunks, rb.chunks), 0);  // it does run in bf16
+    EXPECT_LT(MaxAbs(ra.chunks, rb.chunks), 0.5);
+  }
+  EXPECT_THROW(ParsePrecision("fp16"), std::invalid_argument);
+  EXPECT_STREQ(Name(Precision::kBf16), "bf16");
+}
+
 // Issue 21: `d3p infer --steps -3` (and other negative options) fell back to the defaults.
 TEST(Policy, NegativeOptionsAreErrorsNamingTheOption) {
   auto error_of = [](const PolicyOptions& o) {
