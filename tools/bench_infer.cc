@@ -77,6 +77,14 @@ void AddBenchInferCommand(CLI::App& bench) {
            {"ceiling", CeilingJson(r.ceiling)}});
       for (const auto& [part, g] : r.query_parts_gflop)
         out["presets"].back()["query_parts_gflop"][part] = g;
+      if (o->levers) {
+        auto& j = out["presets"].back();
+        j["threads"] = r.threads;
+        j["bf16"] = TimingJson(r.bf16);
+        j["bf16_max_abs_diff"] = r.bf16_max_abs_diff;
+        j["threads_all"] = TimingJson(r.threads_all);
+        j["threads_all_n"] = r.threads_all_n;
+      }
       if (*json) continue;
       std::printf("%s (%lld params, %d sampling steps, %s, median of %d):\n", r.preset.c_str(),
                   static_cast<long long>(r.parameters), r.sampling_steps, model::Name(o->device),
