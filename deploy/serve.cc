@@ -1,5 +1,6 @@
-// `d3p serve`: a bundle as a ROS 2 node. One thread: take what arrived, check it against the
-// bundle, act on each complete observation (or at --rate), clamp, gate, publish.
+// `d3p serve`: a bundle as a ROS 2 node. The control thread takes what arrived, checks it
+// against the bundle, ticks on each complete observation (or at --rate), clamps, gates,
+// publishes; the queries run inline (sync) or on the sampler's thread (async, deploy/sampler.cc).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,6 +10,7 @@
 
 #include "base/base.h"
 #include "deploy/deploy.h"
+#include "deploy/internal.h"
 #include "ingest/ingest.h"
 #include "record/dds.h"
 
@@ -19,6 +21,7 @@ namespace {
 using record::Message;
 using record::MessageType;
 using Clock = std::chrono::steady_clock;
+using internal::PlanResult;
 
 double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -54,6 +57,16 @@ class Server {
           "serve: --command-type must be float64_multi_array or "
           "joint_trajectory, not '" +
           o.command_type + "'");
+    if (o.inference != "auto" && o.inference != "sync" && o.inference != "async")
+      throw std::invalid_argument("serve: --inference must be auto, sync or async, not '" +
+                                  o.inference + "'");
+    async_ = o.inference == "async" || (o.inference == "auto" && o.rate_hz > 0);
+    if (async_ && !(o.rate_hz > 0))
+      throw std::invalid_argument(
+          "serve: --inference async needs --rate > 0 (lockstep, the robot waits for each "
+          "command: sync)");
+    report_.inference = async_ ? "async" : "sync";
+    horizon_ = o.policy.horizon > 0 ? o.policy.horizon : b.horizon;
     if (map_.joints.empty()) throw std::invalid_argument(o.map_file + ": no 'joints' topic");
     if (!map_.gripper.empty())
       throw std::invalid_argument(o.map_file +
@@ -84,8 +97,9 @@ class Server {
 
   ServeReport Run() {
     OpenTopics();
+    sampler_ = std::make_unique<internal::Sampler>(&policy_, async_);
     const double period = o_.rate_hz > 0 ? 1.0 / o_.rate_hz : 0;
-    Clock::time_point next_tick = Clock::now();
+    Clock::time_point next_tick = Clock::now(), next_status = Clock::now();
     while (!Stopped()) {
       double wait = 0.05;
       if (period > 0)
@@ -95,20 +109,39 @@ class Server {
       TakeControl();
       for (Latest& c : cams_) TakeLatest(&c);
       TakeLatest(&joints_);
+      if (Clock::now() >= next_status) {
+        PublishStatus();
+        next_status += std::chrono::seconds(1);
+      }
+      double lag = 0;  // s after the tick's time
+      int64_t missed = 0;
       if (period > 0) {
-        if (Clock::now() < next_tick) continue;
+        const Clock::time_point now = Clock::now();
+        if (now < next_tick) continue;
+        lag = std::chrono::duration<double>(now - next_tick).count();
         next_tick +=
             std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
-        if (next_tick < Clock::now()) next_tick = Clock::now();
+        if (next_tick < now) {  // whole periods without a tick: skipped, the schedule restarts
+          missed = static_cast<int64_t>(lag / period);
+          next_tick = now;
+        }
       } else {
         if (!ObservationComplete()) continue;
         TakeControl();  // an episode start sent before this observation
       }
-      Tick();
+      report_.skipped += missed;
+      tick_ += missed;
+      late_ = lag > period / 2;
+      if (async_) {
+        TickAsync();
+      } else {
+        Tick();
+      }
+      ++tick_;
     }
-    report_.latency_p50_ms = Percentile(latency_ms_, 0.5);
-    report_.latency_p99_ms = Percentile(latency_ms_, 0.99);
-    report_.query_ms_mean = report_.queries ? query_ms_ / report_.queries : 0;
+    sampler_.reset();  // waits for a query in flight
+    Totals();
+    PublishStatus();
     return report_;
   }
 
@@ -161,18 +194,23 @@ class Server {
     command_ = node_->AddWriter(o_.command_topic, o_.command_type == "joint_trajectory"
                                                       ? MessageType::kJointTrajectory
                                                       : MessageType::kFloat64MultiArray);
-    Say("serving " + o_.command_type + " on " + o_.command_topic +
-        (o_.dry_run ? " (dry run: nothing is published)" : ""));
+    if (!o_.status_topic.empty() && !o_.dry_run)
+      status_ = node_->AddWriter(o_.status_topic, MessageType::kString);
+    Say("serving " + o_.command_type + " on " + o_.command_topic + ", " + report_.inference +
+        " inference" + (o_.dry_run ? " (dry run: nothing is published)" : ""));
   }
 
   // Episode starts (reset the policy) and the enable flag.
   void TakeControl() {
     Message m;
     while (node_->Take(episode_, &m))
-      if (m.text == "start") {
-        policy_.Reset();
-        plan_.clear();
+      if (m.text == "start") {  // the sampler resets the policy before the next query
+        ++episode_gen_;
+        plan_ = PlanResult();
         next_ = 0;
+        tick_ = 0;  // the next tick is the episode's tick 0
+        next_query_ = 0;
+        query_tick_ = -1;
         last_cmd_.clear();
         ++report_.episodes;
       }
@@ -263,13 +301,13 @@ class Server {
     return true;
   }
 
-  void Tick() {
+  // Fresh and enabled: true. Else counts the tick stale or disabled and says so once.
+  bool Gate() {
     bool have = joints_.have;
-    Clock::time_point oldest = joints_.arrived, newest = joints_.arrived;
+    Clock::time_point oldest = joints_.arrived;
     for (const Latest& c : cams_) {
       have = have && c.have;
       oldest = std::min(oldest, c.arrived);
-      newest = std::max(newest, c.arrived);
     }
     if (!have || Since(oldest) > o_.max_age_s) {
       ++report_.stale;
@@ -278,39 +316,75 @@ class Server {
                        std::to_string(o_.max_age_s) + "): commands stopped"
                  : "no observation yet: no commands");
       stale_ = true;
-      return;
+      return false;
     }
     if (!enabled_) {
       // Held, not consumed: once enabled, the same observation gets its command.
       if (disabled_stamp_ != joints_.msg.stamp_ns) ++report_.disabled;
       disabled_stamp_ = joints_.msg.stamp_ns;
-      return;
+      return false;
     }
     if (stale_) Say("observation fresh again: commands resume");
     stale_ = false;
-    acted_ = true;
-    last_stamp_ = joints_.msg.stamp_ns;
-    if (!enabled_) {
-      ++report_.disabled;
-      return;
-    }
-    if (next_ >= plan_.size()) Query();
-    std::vector<double> row(plan_[next_].begin(), plan_[next_].end());
-    ++next_;
-    Clamp(&row);
-    ++report_.ticks;
-    if (o_.dry_run) {
-      std::string text;
-      for (double v : row) text += (text.empty() ? "" : " ") + std::to_string(v);
-      Say("dry run: tick " + std::to_string(report_.ticks) + ": " + text);
-      return;
-    }
-    Publish(row);
-    latency_ms_.push_back(1000 * Since(newest));
-    ++report_.published;
+    return true;
   }
 
-  void Query() {
+  Clock::time_point Newest() const {
+    Clock::time_point newest = joints_.arrived;
+    for (const Latest& c : cams_) newest = std::max(newest, c.arrived);
+    return newest;
+  }
+
+  // Sync: the plan's next row; a used-up plan queries first (the loop waits for it).
+  void Tick() {
+    if (!Gate()) return;
+    acted_ = true;
+    last_stamp_ = joints_.msg.stamp_ns;
+    const bool first = next_ >= size_t(plan_.horizon);
+    if (first) {
+      sampler_->Submit(episode_gen_, tick_, Newest(), Observe());
+      TakePlan();
+      next_ = 0;
+    }
+    ++(late_ ? report_.late : report_.on_time);
+    Send(plan_.rows[next_++], first);
+  }
+
+  // Async: a query every horizon ticks (or as soon as the sampler is free after that); this
+  // tick's row of the newest plan, k rows in for a plan k ticks old; none left: skipped.
+  void TickAsync() {
+    if (sampler_->Busy()) TakePlan();
+    if (!Gate()) return;
+    if (!sampler_->Busy() && tick_ >= next_query_) {
+      sampler_->Submit(episode_gen_, tick_, Newest(), Observe());
+      query_tick_ = tick_;
+      next_query_ = tick_ + horizon_;
+    }
+    const int64_t row = tick_ - plan_.tick;
+    if (plan_.rows.empty() || row >= static_cast<int64_t>(plan_.rows.size())) {
+      ++report_.skipped;
+      if (!plan_.rows.empty() && !said_exhausted_)
+        Say("the plan is used up before the next query came back: ticks skipped (no command)");
+      said_exhausted_ = !plan_.rows.empty();
+      return;
+    }
+    ++(late_ || query_tick_ > plan_.tick ? report_.late : report_.on_time);
+    Send(plan_.rows[size_t(row)], !plan_sent_);
+    plan_sent_ = true;
+  }
+
+  // A finished query (sync: at once); a plan of an episode before the last start is dropped.
+  void TakePlan() {
+    PlanResult p;
+    if (!sampler_->Take(&p)) return;
+    ++report_.queries;
+    query_ms_ += p.query_ms;
+    if (p.episode != episode_gen_) return;
+    plan_ = std::move(p);
+    plan_sent_ = false;
+  }
+
+  export_::Observation Observe() const {
     const export_::BundleInfo& b = policy_.info();
     export_::Observation in;
     for (size_t c = 0; c < cams_.size(); ++c) {
@@ -322,14 +396,39 @@ class Server {
       in.cameras.push_back(std::move(img));
     }
     Qpos(joints_.msg, &in.qpos);
-    const export_::ActResult r = policy_.Act(in);
-    ++report_.queries;
-    query_ms_ += r.timings.total_ms;
-    plan_.clear();
-    next_ = 0;
-    for (int i = 0; i < r.horizon; ++i)
-      plan_.emplace_back(r.actions.begin() + size_t(i) * r.action_dim,
-                         r.actions.begin() + size_t(i + 1) * r.action_dim);
+    return in;
+  }
+
+  // Clamps, logs (dry run) or publishes one row; `first`: the plan's first command (latency).
+  void Send(const std::vector<float>& plan_row, bool first) {
+    std::vector<double> row(plan_row.begin(), plan_row.end());
+    Clamp(&row);
+    ++report_.ticks;
+    if (o_.dry_run) {
+      std::string text;
+      for (double v : row) text += (text.empty() ? "" : " ") + std::to_string(v);
+      Say("dry run: tick " + std::to_string(report_.ticks) + ": " + text);
+      return;
+    }
+    Publish(row);
+    if (first)
+      latency_ms_.push_back(1000 *
+                            std::chrono::duration<double>(Clock::now() - plan_.observed).count());
+    ++report_.published;
+  }
+
+  void Totals() {
+    report_.latency_p50_ms = Percentile(latency_ms_, 0.5);
+    report_.latency_p99_ms = Percentile(latency_ms_, 0.99);
+    report_.query_ms_mean = report_.queries ? query_ms_ / report_.queries : 0;
+  }
+
+  void PublishStatus() {
+    if (status_ < 0) return;
+    Totals();
+    Message m;
+    m.text = ServeReportJson(report_, -1);
+    node_->Write(status_, m);
   }
 
   // The training range (widened by the margin) and the step limit.
@@ -372,11 +471,18 @@ class Server {
   std::vector<Latest> cams_;  // in bundle camera order
   Latest joints_;
   std::unique_ptr<record::Node> node_;
-  int episode_ = -1, enable_ = -1, command_ = -1;
-  bool enabled_ = true, stale_ = false, acted_ = false;
+  int episode_ = -1, enable_ = -1, command_ = -1, status_ = -1;
+  bool enabled_ = true, stale_ = false, acted_ = false, async_ = false, late_ = false;
+  bool plan_sent_ = false, said_exhausted_ = false;
   int64_t last_stamp_ = 0, disabled_stamp_ = -1;
-  std::vector<std::vector<float>> plan_;
-  size_t next_ = 0;
+  int horizon_ = 0;
+  std::unique_ptr<internal::Sampler> sampler_;  // after policy_: destroyed first
+  uint64_t episode_gen_ = 0;  // episode starts seen: the sampler resets the policy on a change
+  PlanResult plan_;           // the newest plan (sync: rows [0, horizon) run one per tick)
+  size_t next_ = 0;           // sync: the plan's next row
+  int64_t tick_ = 0;          // control ticks since the episode's start (or serve's)
+  int64_t next_query_ = 0;    // async: the tick the next query is due
+  int64_t query_tick_ = -1;   // async: the tick of the newest query submitted
   std::vector<double> lo_, hi_, last_cmd_;
   ServeReport report_;
   std::vector<double> latency_ms_;
@@ -390,19 +496,23 @@ ServeReport Serve(const ServeOptions& options) {
   return server.Run();
 }
 
-std::string ServeReportJson(const ServeReport& r) {
+std::string ServeReportJson(const ServeReport& r, int indent) {
   return nlohmann::ordered_json{
+             {"inference", r.inference},
              {"queries", r.queries},
              {"ticks", r.ticks},
              {"published", r.published},
+             {"on_time", r.on_time},
+             {"late", r.late},
+             {"skipped", r.skipped},
              {"disabled", r.disabled},
              {"stale", r.stale},
              {"clamped", r.clamped},
              {"episodes", r.episodes},
              {"latency_ms", {{"p50", r.latency_p50_ms}, {"p99", r.latency_p99_ms}}},
              {"query_ms_mean", r.query_ms_mean}}
-             .dump(2) +
-         "\n";
+             .dump(indent) +
+         (indent >= 0 ? "\n" : "");
 }
 
 }  // namespace d3p::deploy

@@ -1,4 +1,5 @@
 // `d3p sim robot`: sim::Evaluate with a controller that is the far end of a DDS link (lockstep).
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -32,8 +33,11 @@ class DdsController : public sim::Controller {
     episode_ = node_.AddWriter(kEpisodeTopic, MessageType::kString);
     result_ = node_.AddWriter(kResultTopic, MessageType::kString);
     executed_ = node_.AddWriter(kExecutedTopic, MessageType::kJointState);
-    command_ = node_.AddReader(o.command_topic, MessageType::kFloat64MultiArray);
+    command_ = node_.AddReader(o.command_topic, o.command_type == "joint_trajectory"
+                                                    ? MessageType::kJointTrajectory
+                                                    : MessageType::kFloat64MultiArray);
     period_ns_ = static_cast<int64_t>(1e9 / spec.control_hz + 0.5);
+    wall_ns_ = o.rate_hz > 0 ? static_cast<int64_t>(1e9 / o.rate_hz + 0.5) : period_ns_;
     WaitForController();
   }
 
@@ -47,7 +51,7 @@ class DdsController : public sim::Controller {
     Message m;
     if (o_.wall_clock) {
       // the schedule: one tick per period; more than a period behind, it restarts from now
-      if (tick_ == 0 || Clock::now() > due_ + std::chrono::nanoseconds(period_ns_))
+      if (tick_ == 0 || Clock::now() > due_ + std::chrono::nanoseconds(wall_ns_))
         due_ = Clock::now();
       m.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                        std::chrono::system_clock::now().time_since_epoch())
@@ -132,13 +136,12 @@ class DdsController : public sim::Controller {
   // Wall clock: the newest command that came before this tick's period is over; none new: the
   // previous one again (at first the pose the arm is in).
   std::vector<float> NewestCommand(const sim::Observation& obs) {
-    due_ += std::chrono::nanoseconds(period_ns_);
+    due_ += std::chrono::nanoseconds(wall_ns_);
     bool fresh = false;
     Message c;
     for (;;) {
       while (node_.Take(command_, &c)) {
-        Require(c);
-        last_.assign(c.values.begin(), c.values.end());
+        last_ = Row(c);
         fresh = true;
       }
       const double left = std::chrono::duration<double>(due_ - Clock::now()).count();
@@ -147,15 +150,20 @@ class DdsController : public sim::Controller {
       node_.Wait(std::min(left, 0.05));
     }
     if (!fresh) ++held_;
+    if (!fresh && spec_.action_kind != "joint_position") return spec_.hold_action;  // applied once
     if (last_.empty()) last_ = spec_.hold_action.empty() ? obs.qpos : spec_.hold_action;
     return last_;
   }
 
-  void Require(const Message& c) const {
-    if (static_cast<int>(c.values.size()) != spec_.action_dim)
-      throw std::runtime_error("sim robot: a command of " + std::to_string(c.values.size()) +
-                               " values on " + o_.command_topic + "; " + spec_.name + " takes " +
+  // The command row: the message's values (a JointTrajectory: its first point's positions).
+  std::vector<float> Row(const Message& c) const {
+    size_t n = c.values.size();
+    if (o_.command_type == "joint_trajectory") n = std::min(n, c.names.size());
+    if (static_cast<int>(n) != spec_.action_dim)
+      throw std::runtime_error("sim robot: a command of " + std::to_string(n) + " values on " +
+                               o_.command_topic + "; " + spec_.name + " takes " +
                                std::to_string(spec_.action_dim));
+    return std::vector<float>(c.values.begin(), c.values.begin() + static_cast<ptrdiff_t>(n));
   }
 
   std::vector<float> WaitCommand() {
@@ -169,8 +177,7 @@ class DdsController : public sim::Controller {
                                  std::to_string(o_.command_timeout_s) + " s");
       node_.Wait(0.05);
     }
-    Require(c);
-    return std::vector<float>(c.values.begin(), c.values.end());
+    return Row(c);
   }
 
   const SimRobotOptions& o_;
@@ -178,7 +185,7 @@ class DdsController : public sim::Controller {
   record::Node node_;
   std::vector<int> cameras_;
   int joints_ = 0, episode_ = 0, result_ = 0, executed_ = 0, command_ = 0;
-  int64_t tick_ = 0, period_ns_ = 0, held_ = 0;
+  int64_t tick_ = 0, period_ns_ = 0, wall_ns_ = 0, held_ = 0;
   Clock::time_point due_;
   std::vector<float> last_;  // wall clock: the command applied last
 };
@@ -189,9 +196,13 @@ std::string CameraTopic(const std::string& camera) { return "/camera/" + camera 
 
 sim::EvalResult SimRobot(const SimRobotOptions& o) {
   const sim::TaskSpec spec = sim::DescribeTask(o.eval.task);
-  if (spec.action_kind != "joint_position" || spec.qpos_names.size() != size_t(spec.qpos_dim))
-    throw std::invalid_argument("sim robot: task " + spec.name +
-                                " does not take joint-position commands of its qpos joints");
+  if (spec.qpos_names.size() != size_t(spec.qpos_dim))
+    throw std::invalid_argument("sim robot: task " + spec.name + " does not name its qpos joints");
+  if (o.command_type != "float64_multi_array" && o.command_type != "joint_trajectory")
+    throw std::invalid_argument(
+        "sim robot: --command-type must be float64_multi_array or "
+        "joint_trajectory, not '" +
+        o.command_type + "'");
   DdsController controller(o, spec);
   sim::EvalResult r = sim::Evaluate(
       o.eval, controller, [&](int i, const sim::EvalEpisode& e) { controller.EpisodeDone(i, e); });

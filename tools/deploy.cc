@@ -57,9 +57,10 @@ void AddSimRobotCommand(CLI::App& sim) {
       "for one command row (std_msgs/Float64MultiArray on /d3p/command); /d3p/episode says "
       "start/stop, /d3p/episode_result each episode's result. The scenes of `d3p sim eval -n N "
       "--seed S` (docs/deploy.md).");
-  cmd->add_option("--task", o->robot.eval.task, "open_drawer | push_button")
+  cmd->add_option("--task", o->robot.eval.task,
+                  "open_drawer | push_button | metaworld/... (d3p sim tasks)")
       ->default_val("push_button")
-      ->check(CLI::IsMember({"open_drawer", "push_button"}));
+      ->check(CLI::IsMember(sim::TaskNames()));
   cmd->add_option("-n,--episodes", o->robot.eval.episodes, "episodes")
       ->default_val(40)
       ->check(CLI::PositiveNumber);
@@ -72,12 +73,21 @@ void AddSimRobotCommand(CLI::App& sim) {
                   "time at the task's control rate: the newest command is applied each tick)")
       ->default_val("lockstep")
       ->check(CLI::IsMember({"lockstep", "wall"}));
+  cmd->add_option("--rate", o->robot.rate_hz,
+                  "wall clock: ticks per second (0 = the task's control rate; lower: a slowed-down "
+                  "robot, each tick still one control step of the physics)")
+      ->default_val(0)
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--image-size", o->robot.eval.image_size,
                   "camera side, px (0 = the task's default; give the bundle's training size)")
       ->default_val(0)
       ->check(CLI::Range(0, 128));
   cmd->add_option("--command", o->robot.command_topic, "command topic")
       ->default_val(deploy::kCommandTopic);
+  cmd->add_option("--command-type", o->robot.command_type,
+                  "float64_multi_array (one row) | joint_trajectory (its first point)")
+      ->default_val("float64_multi_array")
+      ->check(CLI::IsMember({"float64_multi_array", "joint_trajectory"}));
   cmd->add_option("--domain", o->robot.domain_id, "DDS domain (default ROS_DOMAIN_ID or 0)");
   cmd->add_option("--wait", o->robot.wait_s, "seconds to wait for a controller")->default_val(60);
   cmd->add_option("--command-timeout", o->robot.command_timeout_s,
@@ -122,6 +132,16 @@ void AddServe(CLI::App& app) {
                   "commands per second from the newest messages (0 = one per complete "
                   "observation, as the lockstep sim robot publishes them)")
       ->default_val(0);
+  cmd->add_option("--inference", o->serve.inference,
+                  "sync (a used-up plan queries, the loop waits) | async (needs --rate: commands "
+                  "at the rate from the aggregated plan while the next query samples on another "
+                  "thread) | auto (async with --rate, else sync)")
+      ->default_val("auto")
+      ->check(CLI::IsMember({"auto", "sync", "async"}));
+  cmd->add_option(
+         "--status-topic", o->serve.status_topic,
+         "std_msgs/String: the report's counters as JSON about once a second (\"\" = none)")
+      ->default_val(deploy::kStatusTopic);
   cmd->add_option("--max-age", o->serve.max_age_s,
                   "observations older than this (s, by arrival) stop the commands")
       ->default_val(1.0);
@@ -156,8 +176,10 @@ void AddServe(CLI::App& app) {
     }
     const std::string json = deploy::ServeReportJson(r);
     if (!o->report.empty()) base::WriteFileAtomic(o->report, json);
-    std::cerr << "serve: " << r.published << " commands, " << r.queries << " queries, latency p50 "
-              << r.latency_p50_ms << " ms, p99 " << r.latency_p99_ms << " ms\n";
+    std::cerr << "serve (" << r.inference << "): " << r.published << " commands, " << r.queries
+              << " queries; ticks " << r.on_time << " on time, " << r.late << " late, " << r.skipped
+              << " skipped; latency p50 " << r.latency_p50_ms << " ms, p99 " << r.latency_p99_ms
+              << " ms\n";
   });
 }
 
