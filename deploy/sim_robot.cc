@@ -209,7 +209,10 @@ sim::EvalResult SimRobot(const SimRobotOptions& o) {
   controller.Finish();
   if (o.wall_clock)
     Say(o.log, "wall clock: " + std::to_string(controller.held()) +
-                   " ticks had no new command in time (the previous one was applied again)");
+                   " ticks had no new command in time (" +
+                   (spec.action_kind == "joint_position" ? "the previous one was applied again"
+                                                         : "the hold action was applied") +
+                   ")");
   return r;
 }
 

@@ -4,5 +4,5 @@ if(D3P_WITH_TORCH)
   add_test(NAME deploy_lockstep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lockstep.sh
            $<TARGET_FILE:d3p> ${CMAKE_BINARY_DIR}/ingest-judges ${CMAKE_BINARY_DIR}/deploy-lockstep 173)
   set_tests_properties(deploy_lockstep PROPERTIES FIXTURES_REQUIRED ingest_npm LABELS "deploy;judge"
-                       TIMEOUT 240)
+                       TIMEOUT 300)
 endif()

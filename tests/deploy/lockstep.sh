@@ -9,7 +9,10 @@
 #     the commands back until true;
 #  4. a stale observation (the robot killed) stops the commands; SIGTERM: exit 0, the report;
 #  5. --dry-run logs the command and publishes none;
-#  6. a bundle that does not fit: one `error:` line, no command.
+#  6. a bundle that does not fit: one `error:` line, no command;
+#  7. async inference at --rate with a wall-clock robot: commands while the queries sample
+#     (counters, no timing), JointTrajectory commands and the status topic decoded by
+#     @foxglove, SIGTERM mid-episode: exit 0, the report.
 # Usage: lockstep.sh D3P NPM_DIR WORK_DIR DOMAIN (npm: the ingest judges' @foxglove packages)
 set -euo pipefail
 src=$(cd "$(dirname "$0")" && pwd)
@@ -102,6 +105,8 @@ node "$src/enable_mcap.cjs" enable.mcap /d3p/enable
 pids+=($!); sp=$!
 "${robot[@]}" -n 1 --seed 1000 --trace enable_tr > /dev/null 2> robot3.err &
 pids+=($!); bp=$!
+# the first observation reaches serve before the enable does (a loaded machine starts slowly)
+for _ in $(seq 300); do grep -q "controller matched" robot3.err && break; sleep 0.1; done
 sleep 2
 kill -0 "$bp" 2>/dev/null || fail "the robot finished while the commands were disabled"
 "$d3p" replay-dds enable.mcap --domain "$dom" --wait 20 > replay.out 2> replay.err
@@ -162,4 +167,52 @@ if "$d3p" serve bundle --map no_wrist.yaml --domain "$dom" > serve7.out 2> serve
   fail "serve ran without the wrist camera"
 fi
 expect_error serve7.err "bundle needs camera 'wrist', which no_wrist.yaml does not map"
+echo "== 7. async: commands at --rate from the aggregated plan while the queries sample;"
+echo "   joint_trajectory decoded by @foxglove; the status topic; SIGTERM mid-episode"
+# a recorder of the status topic (its episode topic: every message goes to the raw MCAP)
+"$d3p" record -o status.h5 --map robot.yaml --episode-topic /d3p/status --no-keys \
+  --domain "$dom" --raw status.mcap > rec8.out 2> rec8.err &
+pids+=($!); qp=$!
+"$d3p" record -o rec7.h5 --map robot.yaml --episode-topic /d3p/episode --episodes 1 --no-keys \
+  --action-topic /d3p/command --stamps log --domain "$dom" --raw raw7.mcap > rec7.out 2> rec7.err &
+pids+=($!); rp=$!
+"${serve[@]}" --rate 20 --inference async --command-type joint_trajectory --margin 1e6 \
+  --report serve9.json > serve9.out 2> serve9.err &
+pids+=($!); sp=$!
+for _ in $(seq 300); do grep -q "^subscribed /d3p/command" rec7.err && break; sleep 0.1; done
+"${robot[@]}" -n 2 --seed 1000 --clock wall --rate 20 --command-type joint_trajectory \
+  --subscribers 2 > /dev/null 2> robot9.err &
+pids+=($!); bp=$!
+wait "$rp" || fail "record exited $?"  # the first episode is over, the second runs
+sleep 1
+kill -TERM "$sp"; wait "$sp" || fail "serve exited $? after SIGTERM in async mode"
+kill -INT "$qp"; wait "$qp" || :
+kill -9 "$bp" 2>/dev/null || :
+wait "$bp" 2>/dev/null || :
+node "$src/../ingest/judges/read_ros2.cjs" mcap raw7.mcap > raw7.jsonl
+node "$src/strings_mcap.cjs" status.mcap /d3p/status > status.jsonl
+$py - <<'PY'
+import json
+s = json.load(open("serve9.json"))
+assert s["inference"] == "async" and s["episodes"] == 2 and s["queries"] >= 2, s
+# every command is a tick of the plan, on time or late; the query's own tick always goes out
+# from the previous plan while that query samples (async never waits): late >= 1
+assert s["on_time"] + s["late"] == s["ticks"] == s["published"] > 0 and s["late"] >= 1, s
+assert s["latency_ms"]["p99"] >= s["latency_ms"]["p50"] > 0, s
+names = json.load(open("bundle/bundle.json"))["action"]["names"]
+cmds = [json.loads(l)["decoded"] for l in open("raw7.jsonl") if '"/d3p/command"' in l]
+assert 0 < len(cmds) <= s["published"], (len(cmds), s)
+for c in cmds:
+    assert c["joint_names"] == names and len(c["points"]) == 1, c
+    p = c["points"][0]
+    assert len(p["positions"]) == len(names) and p["time_from_start_ns"] == "50000000", p
+status = [json.loads(l) for l in open("status.jsonl")]
+assert status and all(t["inference"] == "async" for t in status), status
+keys = ("queries", "on_time", "late", "skipped", "latency_ms", "clamped")
+assert all(k in t for t in status for k in keys), status[-1]
+assert status[-1]["published"] <= s["published"], (status[-1], s)
+print(f"async: {s['queries']} queries, {s['published']} commands ({s['on_time']} on time, "
+      f"{s['late']} late, {s['skipped']} skipped); @foxglove decodes {len(cmds)} "
+      f"JointTrajectory commands and {len(status)} status messages")
+PY
 echo "deploy lockstep: ok"
