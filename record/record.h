@@ -38,6 +38,10 @@ struct RecordOptions {
   int domain_id = -1;            // -1: ROS_DOMAIN_ID, else 0
   double duration_s = 0;         // 0: no time limit
   std::string episode_topic;     // "" = none
+  // "" = none; else std_msgs/String JSON with a boolean "success" after an episode's stop (as
+  // /d3p/episode_result of `d3p sim robot`): the episode's success label. An ended episode waits
+  // up to 5 s for it, then is written with success unknown.
+  std::string result_topic;
   bool keyboard = true;
   int max_episodes = 0;      // end the session after this many episodes; 0 = no limit
   std::string raw_path;      // "": none; else every message received during episodes -> MCAP

@@ -23,6 +23,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -64,7 +65,7 @@ std::string UtcStamp(int64_t ns) {
   return buf;
 }
 
-enum class Role { kCamera, kJoints, kGripper, kAction, kEpisode };
+enum class Role { kCamera, kJoints, kGripper, kAction, kEpisode, kResult };
 
 // What a mapped topic is for, and the types the conversion accepts on it.
 struct Wanted {
@@ -134,6 +135,7 @@ json OptionsJson(const RecordOptions& o) {
   json j = json::parse(ingest::OptionsJson(o.ingest));
   j["center_crop"] = o.ingest.center_crop;
   j["episode_topic"] = o.episode_topic;
+  if (!o.result_topic.empty()) j["result_topic"] = o.result_topic;
   j["duration_s"] = o.duration_s;
   j["domain_id"] = internal::DomainId(o.domain_id);
   return j;
@@ -145,6 +147,7 @@ struct Job {
   int64_t messages;
   double seconds;
   int64_t start_ns;
+  int8_t success = -1;  // from the result topic: 1, 0; -1 unknown
 };
 
 // Converts spooled episodes in order on its own thread and appends them to the dataset.
@@ -257,6 +260,7 @@ class Converter {
       ingest::RecordingEpisode converted = ingest::ConvertRecording(spool, io, issues);
       out->report = std::move(converted.report);
       out->frames = converted.episode.num_frames;
+      converted.episode.success = job.success;
 
       json entry = {{"episode", job.index},     {"started_utc", UtcStamp(job.start_ns)},
                     {"messages", job.messages}, {"seconds", job.seconds},
@@ -372,6 +376,8 @@ class Session {
                         Role::kEpisode,
                         "episode control",
                         {"std_msgs/msg/Bool", "std_msgs/msg/String"}});
+    if (!o_.result_topic.empty())
+      wanted.push_back({o_.result_topic, Role::kResult, "episode result", {"std_msgs/msg/String"}});
     std::set<std::string> seen;
     for (const Wanted& w : wanted) {
       internal::DdsTopicName(w.topic);
@@ -458,9 +464,12 @@ class Session {
         EndEpisode("duration");
         if (auto_mode) quit = true;
       }
-      if (o_.max_episodes > 0 && started_ >= o_.max_episodes && !recording_) quit = true;
+      if (awaiting_ && MonoNs() > awaiting_until_) PushAwaiting("no result within 5 s");
+      if (o_.max_episodes > 0 && started_ >= o_.max_episodes && !recording_ && !awaiting_)
+        quit = true;
     }
     if (recording_) EndEpisode(o_.stop && o_.stop->load() ? "interrupt" : "end of session");
+    if (awaiting_) PushAwaiting("the session ended first");
     conv.Finish();
     if (raw_) {
       raw_->Close();
@@ -605,6 +614,13 @@ class Session {
 
   void OnSample(Sub* s, int64_t log_ns, int64_t publish_ns) {
     ++s->stats.received;
+    if (s->want.role == Role::kResult) {
+      if (raw_)
+        raw_->Write(raw_->Channel(s->want.topic, s->type->ros_name, s->type->definition), log_ns,
+                    publish_ns, buf_.data(), buf_.size());
+      OnResult(s->want.topic);
+      return;
+    }
     if (s->want.role == Role::kEpisode) {
       if (raw_)
         raw_->Write(raw_->Channel(s->want.topic, s->type->ros_name, s->type->definition), log_ns,
@@ -660,7 +676,47 @@ class Session {
     log_("episode " + std::to_string(started_) + " stopped (" + why + "): " +
          std::to_string(job.messages) + " messages in " + std::to_string(job.seconds) + " s");
     ++started_;
-    conv_->Push(job);
+    if (o_.result_topic.empty()) {
+      conv_->Push(job);
+    } else if (early_success_ >= 0) {  // the result came before the stop
+      job.success = static_cast<int8_t>(early_success_);
+      early_success_ = -1;
+      conv_->Push(job);
+    } else {
+      awaiting_ = job;
+      awaiting_until_ = MonoNs() + 5000000000LL;
+    }
+  }
+
+  // A result message: {"success": true|false, ...} labels the episode that ended last (or, before
+  // its stop, the one being recorded).
+  void OnResult(const std::string& topic) {
+    int success = -1;
+    try {
+      const json j = json::parse(DecodeString(buf_));
+      if (j.is_object() && j.contains("success") && j["success"].is_boolean())
+        success = j["success"].get<bool>() ? 1 : 0;
+    } catch (const std::exception&) {
+    }
+    if (success < 0) {
+      Issue(topic, "ignored a result that is not JSON with a boolean 'success'");
+    } else if (awaiting_) {
+      awaiting_->success = static_cast<int8_t>(success);
+      conv_->Push(*awaiting_);
+      log_("episode " + std::to_string(awaiting_->index) + ": " +
+           (success ? "success" : "failure") + " (" + topic + ")");
+      awaiting_.reset();
+    } else if (recording_) {
+      early_success_ = success;
+    } else {
+      Issue(topic, "ignored a result with no episode ended");
+    }
+  }
+
+  void PushAwaiting(const std::string& why) {
+    log_("episode " + std::to_string(awaiting_->index) + ": success unknown (" + why + ")");
+    conv_->Push(*awaiting_);
+    awaiting_.reset();
   }
 
   const RecordOptions& o_;
@@ -673,6 +729,9 @@ class Session {
   Converter* conv_ = nullptr;
   bool recording_ = false;
   int64_t started_ = 0, episode_messages_ = 0, episode_wall_ = 0, episode_mono_ = 0;
+  std::optional<Job> awaiting_;  // ended, waiting for its result (result_topic)
+  int64_t awaiting_until_ = 0;
+  int early_success_ = -1;  // a result received while its episode still ran
   std::vector<uint8_t> buf_;
   std::vector<ingest::Issue> issues_;
   std::set<std::string> reported_;

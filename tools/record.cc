@@ -58,6 +58,9 @@ void AddRecordCommand(CLI::App& app) {
   cmd->add_option("--episode-topic", o->rec.episode_topic,
                   "std_msgs/Bool (true starts, false stops) or std_msgs/String (start, stop, "
                   "toggle) topic that controls episodes");
+  cmd->add_option("--result-topic", o->rec.result_topic,
+                  "std_msgs/String JSON with a boolean 'success' after each episode's stop (d3p "
+                  "sim robot's /d3p/episode_result): the episode's success label");
   cmd->add_option("--episodes", o->rec.max_episodes, "exit after N episodes (0: no limit)")
       ->default_val(0);
   cmd->add_flag("--no-keys", o->no_keys, "ignore the terminal (no key control)");

@@ -3,7 +3,8 @@
 # their own), with a tiny untrained push_button bundle (docs/deploy.md):
 #  1. lockstep reproduces `d3p sim eval` on the same seeds: the same results field by field and
 #     the same executed actions (the traces); `d3p record` of the session holds the command
-#     stream, decoded by @foxglove/rosmsg2-serialization, equal to the actions the robot ran;
+#     stream, decoded by @foxglove/rosmsg2-serialization, equal to the actions the robot ran,
+#     and its episodes labelled from /d3p/episode_result;
 #  2. clamps: --margin 0 --max-step keep every command inside the training band and the step;
 #  3. the enable topic (a Bool written by @foxglove's writer, published by d3p replay-dds) holds
 #     the commands back until true;
@@ -46,7 +47,8 @@ echo "== 1. lockstep over DDS = d3p sim eval, episode for episode and action for
 "$d3p" sim eval bundle --task push_button -n 2 --seed 1000 --threads 1 --json --trace eval_tr \
   > eval.json 2> eval.err
 "$d3p" record -o rec.h5 --map robot.yaml --episode-topic /d3p/episode --episodes 2 --no-keys \
-  --action-topic /d3p/command --stamps log --domain "$dom" --raw raw.mcap > rec.out 2> rec.err &
+  --action-topic /d3p/command --stamps log --domain "$dom" --raw raw.mcap \
+  --result-topic /d3p/episode_result > rec.out 2> rec.err &
 pids+=($!); rp=$!
 "${serve[@]}" --margin 1e6 --report serve1.json > serve1.out 2> serve1.err &
 pids+=($!); sp=$!
@@ -57,6 +59,9 @@ for _ in $(seq 300); do grep -q "^subscribed /d3p/command" rec.err && break; sle
 kill -TERM "$sp"; wait "$sp" || fail "serve exited $? after SIGTERM"
 wait "$rp" || fail "record exited $?"
 node "$src/../ingest/judges/read_ros2.cjs" mcap raw.mcap > raw.jsonl
+# the recorder labels each episode from /d3p/episode_result (untrained: both failed)
+"$d3p" info rec.h5 | grep -q "success *0 succeeded, 2 failed, 0 unknown" ||
+  fail "the recorded episodes are not labelled failed: $("$d3p" info rec.h5 | grep success)"
 $py - <<'PY'
 import glob, json
 e, r = json.load(open("eval.json")), json.load(open("robot.json"))
