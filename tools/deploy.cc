@@ -52,9 +52,10 @@ void AddSimRobotCommand(CLI::App& sim) {
   auto o = std::make_shared<RobotOpts>();
   CLI::App* cmd = sim.add_subcommand(
       "robot",
-      "Run a built-in task as a ROS 2 robot over Cyclone DDS: each control tick publishes the "
-      "cameras (/camera/NAME/image_raw, sensor_msgs/Image rgb8) and /joint_states, and waits "
-      "for one command row (std_msgs/Float64MultiArray on /d3p/command); /d3p/episode says "
+      "Run a sim task (built-in or Meta-World) as a ROS 2 robot over Cyclone DDS: each control "
+      "tick publishes the cameras (/camera/NAME/image_raw, sensor_msgs/Image rgb8) and "
+      "/joint_states, and waits for one command row (std_msgs/Float64MultiArray on "
+      "/d3p/command; --clock wall: applies the newest one each period); /d3p/episode says "
       "start/stop, /d3p/episode_result each episode's result. The scenes of `d3p sim eval -n N "
       "--seed S` (docs/deploy.md).");
   cmd->add_option("--task", o->robot.eval.task,
